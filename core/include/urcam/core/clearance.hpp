@@ -1,0 +1,50 @@
+#pragma once
+/// @file
+/// The clearance hook between the joint-path solver and a collision checker. The solver only
+/// sees this interface (core includes no FCL header); urcam::solvers implements it with FCL.
+
+#include <string>
+#include <vector>
+
+#include "urcam/core/types.hpp"
+
+namespace urcam {
+
+/// One measured pair: a moving body of the robot (a link or the tool) against another body
+/// (another link, the part, an obstacle). Frames: everything in the robot Base frame B.
+struct ClearanceWitness {
+  /// Signed distance between the two bodies (m). Negative: penetration depth where the checker
+  /// can measure it, otherwise a negative placeholder documented by the implementation.
+  double distance = 0.0;
+  /// d(distance)/dq at the queried joints (1/rad·m): the witness-point Jacobian of each moving
+  /// body projected on the contact normal (n_ab = (p_B_b - p_B_a) / |...|).
+  JointVector gradient_q = JointVector::Zero();
+  /// Closest points on body a and body b, in Base (m).
+  Vector3 p_B_a = Vector3::Zero();
+  Vector3 p_B_b = Vector3::Zero();
+  /// Names of the two bodies, e.g. "forearm_link" and "part".
+  std::string body_a;
+  std::string body_b;
+  /// The margin this pair must keep (m): the global margin, or 0 for the tool tip against the
+  /// part inside the tip allowance.
+  double required = 0.0;
+};
+
+/// Clearance queries at one joint configuration. Implementations keep mutable query state
+/// (transforms of collision objects), so one instance per thread.
+class ClearanceEvaluator {
+ public:
+  virtual ~ClearanceEvaluator() = default;
+
+  /// Appends to `out` (without clearing it) every checked pair whose distance is below
+  /// `activation` (m), with its gradient. Pairs farther than `activation` may be skipped.
+  /// Returns false when a pair could not be evaluated (unsupported geometry), never throws.
+  virtual bool evaluate(const JointVector& q, double activation,
+                        std::vector<ClearanceWitness>& out) = 0;
+
+  /// The smallest (distance - required) over all checked pairs at `q` (m); negative means a
+  /// margin is violated. `worst`, when not null, receives the pair attaining it.
+  virtual double min_margin(const JointVector& q, ClearanceWitness* worst) = 0;
+};
+
+}  // namespace urcam
