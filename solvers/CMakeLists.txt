@@ -3,6 +3,9 @@
 # package config re-finds them for static-library consumers).
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 find_package(NLopt REQUIRED)
+# FCL 0.7 (libfcl-dev) for collision and closest-point queries; its templated types stay out of
+# the public headers.
+find_package(fcl REQUIRED)
 
 add_library(urcam_solvers
   src/nonlinear_program.cpp
@@ -19,7 +22,7 @@ target_compile_features(urcam_solvers PUBLIC cxx_std_20)
 target_include_directories(urcam_solvers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(urcam_solvers PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT NLopt::nlopt)
+target_link_libraries(urcam_solvers PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT NLopt::nlopt fcl)
 urcam_set_warnings(urcam_solvers)
 
 install(TARGETS urcam_solvers EXPORT urcamTargets
