@@ -24,6 +24,7 @@ add_library(urcam_core
   src/mesh_stl.cpp
   src/mesh_build.cpp
   src/branch_choice.cpp
+  src/units.cpp
 )
 add_library(urcam::core ALIAS urcam_core)
 # The URScript function list of the script checker (core/data/urscript_functions.tsv, made by

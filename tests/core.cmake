@@ -1,3 +1,4 @@
 urcam_add_gtest(core_test
   SOURCES pose_test.cpp kinematic_chain_test.cpp ur_ik_test.cpp trajectory_csv_test.cpp
   LIBS urcam::core)
+urcam_add_gtest(units_test SOURCES units_test.cpp LIBS urcam::core)

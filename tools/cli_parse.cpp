@@ -4,15 +4,12 @@
 #include <array>
 #include <charconv>
 #include <cmath>
-#include <numbers>
 #include <system_error>
 
 namespace urcam::cli {
 namespace {
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
-bool is_alpha(char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z'); }
-char to_lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
@@ -20,84 +17,7 @@ std::string_view trim(std::string_view s) {
   return s;
 }
 
-std::string lower(std::string_view s) {
-  std::string out(s);
-  std::transform(out.begin(), out.end(), out.begin(), to_lower);
-  return out;
-}
-
-const char* expected_units(Quantity kind) {
-  switch (kind) {
-    case Quantity::kLength:
-      return "a length (m, mm, cm, in)";
-    case Quantity::kAngle:
-      return "an angle (rad, deg)";
-    case Quantity::kNumber:
-      break;
-  }
-  return "a plain number without unit";
-}
-
-/// Converts `v` given in `unit` (lower case, non-empty) to SI, or throws.
-double apply_unit(double v, const std::string& unit, std::string_view unit_text, Quantity kind) {
-  const bool is_length = unit == "m" || unit == "mm" || unit == "cm" || unit == "in";
-  const bool is_angle = unit == "rad" || unit == "deg";
-  if (kind == Quantity::kLength && is_length) {
-    if (unit == "mm") return v / 1000.0;
-    if (unit == "cm") return v / 100.0;
-    if (unit == "in") return v * 0.0254;
-    return v;
-  }
-  if (kind == Quantity::kAngle && is_angle) {
-    // v / 180 first keeps 90deg, 45deg, 180deg exact multiples of pi.
-    return unit == "deg" ? v / 180.0 * std::numbers::pi : v;
-  }
-  std::string reason = "has ";
-  if (is_length || is_angle) {
-    reason += "unit '" + std::string(unit_text) + "', " + (is_length ? "a length" : "an angle");
-  } else {
-    reason += "unknown unit '" + std::string(unit_text) + "'";
-  }
-  reason += "; expected ";
-  reason += expected_units(kind);
-  throw std::invalid_argument(reason);
-}
-
 }  // namespace
-
-double parse_quantity(std::string_view text, Quantity kind) {
-  const std::string_view s = trim(text);
-  if (s.empty()) throw std::invalid_argument("is empty");
-  std::string_view num = s;
-  if (num.front() == '+') {
-    num.remove_prefix(1);
-    if (!num.empty() && (num.front() == '+' || num.front() == '-')) {
-      throw std::invalid_argument("is not a number");
-    }
-  }
-  double v = 0.0;
-  const char* const end = num.data() + num.size();
-  const auto [ptr, ec] = std::from_chars(num.data(), end, v);
-  if (ec == std::errc::invalid_argument) throw std::invalid_argument("is not a number");
-  if (ec == std::errc::result_out_of_range) throw std::invalid_argument("is out of range");
-  if (!std::isfinite(v)) throw std::invalid_argument("is not finite");
-  const std::string_view unit_text =
-      trim(std::string_view(ptr, static_cast<std::size_t>(end - ptr)));
-  if (!std::all_of(unit_text.begin(), unit_text.end(), is_alpha)) {
-    throw std::invalid_argument("is not a number");
-  }
-  const double si = unit_text.empty() ? v : apply_unit(v, lower(unit_text), unit_text, kind);
-  // Lengths and angles far beyond any robot cell only lose precision or overflow downstream
-  // (a rotation vector of 1e200 rad has no finite norm): reject them here.
-  if (kind == Quantity::kLength && !(std::abs(si) <= kMaxLength)) {
-    throw std::invalid_argument("is out of range (limit +-1e6 m)");
-  }
-  if (kind == Quantity::kAngle && !(std::abs(si) <= kMaxAngle)) {
-    throw std::invalid_argument("is out of range (limit +-1e6 rad)");
-  }
-  if (!std::isfinite(si)) throw std::invalid_argument("is out of range");
-  return si;
-}
 
 double parse_scalar(std::string_view flag, std::string_view text, Quantity kind) {
   try {

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "urcam/core/types.hpp"
+#include "urcam/core/units.hpp"
 
 namespace urcam::cli {
 
@@ -34,24 +35,12 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Largest magnitude of a length accepted from the user (m).
-inline constexpr double kMaxLength = 1e6;
-/// Largest magnitude of an angle accepted from the user (rad).
-inline constexpr double kMaxAngle = 1e6;
-
-/// What a value measures, which decides the accepted unit suffixes and range.
-enum class Quantity {
-  kLength,  ///< m (default), mm, cm, in
-  kAngle,   ///< rad (default), deg
-  kNumber,  ///< dimensionless, no suffix accepted
-};
-
-/// Parses one value such as "150mm", "-90deg", "0.2", "+1e-3 m" into SI units. Rejects empty
-/// text, NaN, Inf, numbers out of the double range, lengths beyond kMaxLength and angles beyond
-/// kMaxAngle (after conversion to SI), unknown units and units of the wrong kind. Throws
-/// std::invalid_argument whose what() is the reason only, phrased to follow the value (e.g.
-/// "is not a number"); `parse_scalar` and `parse_list` add the flag and the value.
-[[nodiscard]] double parse_quantity(std::string_view text, Quantity kind);
+// The unit parser lives in urcam::core (job files use it too); these names keep the command
+// line's spelling.
+using Quantity = ::urcam::Quantity;
+using ::urcam::kMaxAngle;
+using ::urcam::kMaxLength;
+using ::urcam::parse_quantity;
 
 /// One value given to `flag`. Throws UsageError "FLAG: 'TEXT' is not a number" etc.
 [[nodiscard]] double parse_scalar(std::string_view flag, std::string_view text, Quantity kind);
