@@ -25,6 +25,7 @@ add_library(urcam_core
   src/mesh_build.cpp
   src/branch_choice.cpp
   src/units.cpp
+  src/job_file.cpp
 )
 add_library(urcam::core ALIAS urcam_core)
 # The URScript function list of the script checker (core/data/urscript_functions.tsv, made by
@@ -60,6 +61,9 @@ foreach(module core imgproc imgcodecs)
 endforeach()
 target_link_libraries(urcam_core PRIVATE
   urcam_opencv::imgcodecs urcam_opencv::imgproc urcam_opencv::core)
+# yaml-cpp reads job files (job_file.cpp); no yaml-cpp type is in a public header.
+find_package(yaml-cpp REQUIRED)
+target_link_libraries(urcam_core PRIVATE yaml-cpp)
 urcam_set_warnings(urcam_core)
 
 install(TARGETS urcam_core EXPORT urcamTargets

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Example job (until `urcam plan` exists): an image becomes a drawing path on a table in front of
-# a UR5, then a URScript program that is checked against the path; plus FK / IK on the UR5.
+# Example jobs: the drawing job of examples/drawing/job.yaml through the whole pipeline
+# (`urcam plan`), then the same stages one command at a time; plus FK / IK on the UR5.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 urcam=${URCAM_BIN:-build/tools/urcam}
@@ -11,6 +11,10 @@ run() {
   echo "\$ urcam $*"
   "$urcam" "$@"
 }
+
+# 0. The whole pipeline from one job file: the horse drawn with a pen on the seed paper's
+#    vertical board (trajectory.csv, program.script, report.json, path-preview.png).
+run plan examples/drawing/job.yaml -o "$out/drawing"
 
 # 1. Path source: the horse silhouette, Otsu + contours, fitted into 200 x 200 mm on the
 #    default table plane, with a preview of the path over the image.

@@ -6,6 +6,8 @@ find_package(NLopt REQUIRED)
 # FCL 0.7 (libfcl-dev) for collision and closest-point queries; its templated types stay out of
 # the public headers.
 find_package(fcl REQUIRED)
+# nlohmann-json (header only) writes the plan report.
+find_package(nlohmann_json 3 REQUIRED)
 
 add_library(urcam_solvers
   src/nonlinear_program.cpp
@@ -14,6 +16,7 @@ add_library(urcam_solvers
   src/derivative_check.cpp
   src/ipopt_solver.cpp
   src/nlopt_solver.cpp
+  src/plan.cpp
 )
 add_library(urcam::solvers ALIAS urcam_solvers)
 set_target_properties(urcam_solvers PROPERTIES EXPORT_NAME solvers OUTPUT_NAME urcam_solvers
@@ -22,7 +25,8 @@ target_compile_features(urcam_solvers PUBLIC cxx_std_20)
 target_include_directories(urcam_solvers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(urcam_solvers PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT NLopt::nlopt fcl)
+target_link_libraries(urcam_solvers PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT NLopt::nlopt fcl
+  nlohmann_json::nlohmann_json)
 urcam_set_warnings(urcam_solvers)
 
 install(TARGETS urcam_solvers EXPORT urcamTargets

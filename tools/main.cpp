@@ -14,6 +14,7 @@
 #include "cmd_image.hpp"
 #include "cmd_retime.hpp"
 #include "cmd_mesh.hpp"
+#include "cmd_plan.hpp"
 #include "cmd_script.hpp"
 #include "cmd_solve.hpp"
 #include "commands.hpp"
@@ -48,6 +49,7 @@ int run(int argc, char** argv) {
   commands.emplace_back("retime", urcam::cli::add_retime_command(app));
   commands.emplace_back("mesh-info", urcam::cli::add_mesh_command(app));
   commands.emplace_back("solve", urcam::cli::add_solve_command(app));
+  commands.emplace_back("plan", urcam::cli::add_plan_command(app));
 
   // CLI11 would only say "A subcommand is required" for a mistyped command: name it.
   if (argc > 1 && argv[1][0] != '-') {
@@ -67,7 +69,10 @@ int run(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);  // prints help/version to stdout, errors to stderr
-    return code == 0 ? urcam::cli::kExitOk : urcam::cli::kExitUsage;
+    if (code == 0) return urcam::cli::kExitOk;
+    // `urcam plan` documents its own codes (usage 1, bad input 2, ...).
+    const bool plan = argc > 1 && std::string(argv[1]) == "plan";
+    return plan ? urcam::cli::kPlanExitUsage : urcam::cli::kExitUsage;
   }
 
   for (const auto& [name, runner] : commands) {

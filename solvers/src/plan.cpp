@@ -1,0 +1,461 @@
+#include "urcam/solvers/plan.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <stdexcept>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "urcam/core/branch_choice.hpp"
+#include "urcam/core/image_path.hpp"
+#include "urcam/core/pose.hpp"
+#include "urcam/core/retime.hpp"
+#include "urcam/core/trajectory_csv.hpp"
+#include "urcam/core/urscript_check.hpp"
+#include "urcam/core/urscript_writer.hpp"
+
+namespace urcam {
+namespace {
+
+using json = nlohmann::ordered_json;
+using Clock = std::chrono::steady_clock;
+
+/// A stage failed: carries the plan status and the failing waypoint, if any.
+struct StageFailure {
+  PlanStatus status;
+  std::string message;
+  std::optional<std::size_t> waypoint;
+};
+
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string read_bytes(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw StageFailure{PlanStatus::kBadInput, file.string() + ": cannot read", {}};
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+class Runner {
+ public:
+  Runner(const PlanRequest& request, const PlanReportOptions& report)
+      : job_(*request.job), robot_(*request.robot), request_(request), report_(report) {
+    limits_ = robot_.limits();
+    if (job_.robot.joint_speed_limits) limits_.velocity = *job_.robot.joint_speed_limits;
+    if (job_.robot.joint_acceleration_limits) {
+      limits_.acceleration = *job_.robot.joint_acceleration_limits;
+    }
+    X_FT_ = pose_from_vector(job_.tool.tcp);
+  }
+
+  PlanResult run() {
+    PlanResult result;
+    try {
+      stage("path", [&](json& m) { return path_stage(m, result); });
+      stage("poses", [&](json& m) { return poses_stage(m); });
+      stage("joint path", [&](json& m) { return joint_stage(m); });
+      stage("retime", [&](json& m) { return retime_stage(m, result); });
+      stage("script", [&](json& m) { return script_stage(m, result); });
+      stage("check", [&](json& m) { return check_stage(m); });
+      result.status = PlanStatus::kPlanned;
+      result.trajectory_csv = format_trajectory_csv(traj_);
+      result.program = program_;
+      result.trajectory = traj_;
+      result.waypoints = traj_.waypoints.size();
+      result.message = "planned " + std::to_string(result.waypoints) + " waypoints";
+    } catch (const StageFailure& f) {
+      result.status = f.status;
+      result.message = current_stage_ + ": " + f.message;
+      if (f.waypoint) result.failures.push_back({current_stage_, *f.waypoint, f.message});
+      result.previews.clear();
+    } catch (const std::exception& e) {
+      result.status = PlanStatus::kInternal;
+      result.message = current_stage_ + ": internal error: " + e.what();
+      result.previews.clear();
+    }
+    result.stages = stages_;
+    result.report_json = report_json(result);
+    return result;
+  }
+
+ private:
+  template <typename F>
+  void stage(const std::string& name, F&& body) {
+    current_stage_ = name;
+    progress(0.0);
+    const auto t0 = Clock::now();
+    json metrics = json::object();
+    std::string status = "ok";
+    try {
+      status = body(metrics);
+    } catch (const StageFailure& f) {
+      stages_.push_back({name, to_string(f.status), seconds_since(t0), metrics.dump()});
+      throw;
+    }
+    stages_.push_back({name, status, seconds_since(t0), metrics.dump()});
+    progress(1.0);
+  }
+
+  void progress(double fraction) const {
+    if (request_.progress) request_.progress(current_stage_, fraction);
+  }
+
+  // ------------------------------------------------------------------------------ path source
+  std::string path_stage(json& m, PlanResult& result) {
+    const JobPath& p = job_.path;
+    m["source"] = p.source;
+    if (p.source == "image") {
+      ImagePathOptions o;
+      o.width = p.width;
+      o.height = p.height;
+      if (p.plane == "paper") {
+        o.X_BP = paper_image_plane(p.board_y);
+      } else if (p.plane == "pose") {
+        o.X_BP = pose_from_vector(p.plane_pose);
+      }
+      o.mode = p.mode == "centerline" ? ImageTraceMode::kCenterline : ImageTraceMode::kOutline;
+      o.tolerance = p.tolerance;
+      o.max_waypoints = static_cast<std::size_t>(p.max_waypoints);
+      o.min_area = p.min_area;
+      o.lift = job_.process.approach;
+      const std::string bytes = read_bytes(p.image);
+      const std::span<const std::uint8_t> data(reinterpret_cast<const std::uint8_t*>(bytes.data()),
+                                               bytes.size());
+      ImagePathResult r = image_path_from_memory(data, p.image.string(), o);
+      if (!r.ok()) throw StageFailure{PlanStatus::kBadInput, r.message, {}};
+      m["image_px"] = {r.stats.width_px, r.stats.height_px};
+      m["contours"] = r.stats.contours;
+      m["drawing_waypoints"] = r.stats.waypoints_after;
+      m["drawing_length_m"] = r.stats.drawing_length;
+      m["max_deviation_m"] = r.stats.max_deviation;
+      m["drawing_size_m"] = {r.stats.drawing_width, r.stats.drawing_height};
+      result.previews.emplace_back("path-preview.png", image_path_preview_png(data, r));
+      traj_ = std::move(r.trajectory);
+    } else if (p.source == "csv") {
+      try {
+        traj_ = read_trajectory_csv(p.csv);
+      } catch (const CsvError& e) {
+        throw StageFailure{PlanStatus::kBadInput, e.what(), {}};
+      }
+      for (std::size_t k = 0; k < traj_.waypoints.size(); ++k) {
+        if (!traj_.waypoints[k].pose_BT) {
+          throw StageFailure{PlanStatus::kBadInput,
+                             p.csv.string() + ": waypoint " + std::to_string(k) +
+                                 " has no TCP pose (columns 1-6); plan needs a pose on every row",
+                             k};
+        }
+      }
+      // A path CSV carries its own joints, if any; the planner chooses them again.
+      for (Waypoint& w : traj_.waypoints) w.q.reset();
+    } else {
+      throw StageFailure{PlanStatus::kBadInput,
+                         "path.source surface is not available in this build of urcam plan yet "
+                         "(use urcam surface to make a path CSV, then path.source csv)",
+                         {}};
+    }
+    if (traj_.waypoints.empty()) {
+      throw StageFailure{PlanStatus::kBadInput, "the path has no waypoints", {}};
+    }
+    m["waypoints"] = traj_.waypoints.size();
+    return "ok";
+  }
+
+  // ------------------------------------------------------------------------------ poses
+  /// Standoff, process speeds, and Cartesian resampling so that the joint path (and the timed
+  /// program) follows straight tool lines between the path's points.
+  std::string poses_stage(json& m) {
+    const JobProcess& pr = job_.process;
+    std::vector<Waypoint> out;
+    out.reserve(traj_.waypoints.size());
+    const double step = job_.planner.max_step;
+    std::size_t inserted = 0;
+    for (std::size_t k = 0; k < traj_.waypoints.size(); ++k) {
+      Waypoint w = traj_.waypoints[k];
+      Isometry3 X = w.X_BT();
+      if (pr.standoff != 0.0) X = X * Eigen::Translation3d(0.0, 0.0, -pr.standoff);
+      w.pose_BT = pose_to_vector(X);
+      const bool on = w.process.value_or(false);
+      if (!w.speed) w.speed = on ? pr.speed : pr.travel_speed;
+      if (!out.empty() && step > 0.0) {
+        const Isometry3 A = out.back().X_BT();
+        const double length = (X.translation() - A.translation()).norm();
+        const auto n = static_cast<std::size_t>(std::ceil(length / step - 1e-9));
+        const Eigen::Quaterniond qa(A.linear());
+        const Eigen::Quaterniond qb(X.linear());
+        for (std::size_t i = 1; i < n; ++i) {
+          const double f = static_cast<double>(i) / static_cast<double>(n);
+          Isometry3 Xi = Isometry3::Identity();
+          Xi.linear() = qa.slerp(f, qb).toRotationMatrix();
+          Xi.translation() = (1.0 - f) * A.translation() + f * X.translation();
+          Waypoint wi = w;
+          wi.pose_BT = pose_to_vector(Xi);
+          wi.blend_radius.reset();
+          out.push_back(std::move(wi));
+          ++inserted;
+        }
+      }
+      out.push_back(std::move(w));
+    }
+    traj_.waypoints = std::move(out);
+    double process_length = 0.0;
+    for (std::size_t k = 1; k < traj_.waypoints.size(); ++k) {
+      if (!traj_.waypoints[k].process.value_or(false)) continue;
+      process_length += (traj_.waypoints[k].X_BT().translation() -
+                         traj_.waypoints[k - 1].X_BT().translation())
+                            .norm();
+    }
+    process_length_ = process_length;
+    m["max_step_m"] = step;
+    m["inserted"] = inserted;
+    m["waypoints"] = traj_.waypoints.size();
+    m["process_length_m"] = process_length;
+    m["standoff_m"] = pr.standoff;
+    return "ok";
+  }
+
+  // ------------------------------------------------------------------------------ joints
+  std::string joint_stage(json& m) {
+    if (!robot_.ur_geometry().exact &&
+        robot_.ur_geometry().residual > RobotModel::kMaxPolishedResidual) {
+      throw StageFailure{PlanStatus::kBadInput,
+                         robot_.name() + " is not a UR geometry, so it has no analytic IK: " +
+                             robot_.ur_geometry().message,
+                         {}};
+    }
+    std::vector<Isometry3> targets;
+    targets.reserve(traj_.waypoints.size());
+    for (const Waypoint& w : traj_.waypoints) targets.push_back(w.X_BT());
+    BranchChoiceOptions o;
+    o.free_z_range = job_.planner.free_z;
+    o.speed = job_.process.speed;
+    o.X_FT = X_FT_;
+    o.max_velocity = limits_.velocity;
+    o.q_start = job_.robot.home;
+    // Travel moves are timed at the travel speed; the branch choice uses the slower process
+    // speed everywhere, which only makes its joint-step test stricter.
+    const BranchChoiceResult r = choose_branches(robot_, targets, o);
+    m["stage1_status"] = to_string(r.status);
+    m["free_z_range_rad"] = o.free_z_range;
+    if (!r.ok()) {
+      throw StageFailure{PlanStatus::kInfeasible,
+                         r.message + " (the joint stage counts waypoints from 0 after "
+                                     "resampling; see the report)",
+                         r.failed_index};
+    }
+    m["stage1_cost"] = r.cost;
+    m["max_speed_ratio"] = r.max_speed_ratio;
+    std::size_t rotated = 0;
+    for (std::size_t k = 0; k < traj_.waypoints.size(); ++k) {
+      Waypoint& w = traj_.waypoints[k];
+      w.q = r.q[k];
+      if (r.free_z[k] != 0.0) {
+        Isometry3 X = targets[k];
+        X.rotate(Eigen::AngleAxisd(r.free_z[k], Vector3::UnitZ()));
+        w.pose_BT = pose_to_vector(X);
+        ++rotated;
+      }
+    }
+    m["rotated_about_tool_z"] = rotated;
+    m["solver"] = job_.planner.solver;
+    if (job_.robot.home) add_home_moves();
+    return "ok";
+  }
+
+  /// movej from the home configuration to the first waypoint and back at the end.
+  void add_home_moves() {
+    Waypoint home;
+    home.move = MoveType::kMoveJ;
+    home.q = *job_.robot.home;
+    home.pose_BT = pose_to_vector(robot_.forward(*job_.robot.home) * X_FT_);
+    home.process = false;
+    traj_.waypoints.insert(traj_.waypoints.begin(), home);
+    traj_.waypoints.push_back(home);
+    for (Waypoint& w : traj_.waypoints) {
+      if (!w.extra.empty() || traj_.extra_columns.empty()) continue;
+      w.extra.assign(traj_.extra_columns.size(), std::nan(""));
+    }
+  }
+
+  // ------------------------------------------------------------------------------ time
+  std::string retime_stage(json& m, PlanResult& result) {
+    m["mode"] = job_.planner.retime;
+    if (job_.planner.retime == "none") return "skipped";
+    RetimeOptions o;
+    o.max_velocity = limits_.velocity;
+    o.max_acceleration = limits_.acceleration;
+    o.max_tcp_speed = job_.process.speed;
+    o.robot = &robot_;
+    o.tcp = job_.tool.tcp;
+    o.knots = KnotSpacing::kChordLength;
+    o.grid_intervals = std::max<std::size_t>(2400, 4 * traj_.waypoints.size());
+    const RetimeResult r = retime(traj_, o);
+    m["status"] = to_string(r.status);
+    if (!r.ok()) {
+      throw StageFailure{r.status == RetimeStatus::kInvalidInput ? PlanStatus::kBadInput
+                                                                 : PlanStatus::kInfeasible,
+                         r.message, {}};
+    }
+    traj_ = r.trajectory;
+    result.duration = r.stats.duration;
+    m["duration_s"] = r.stats.duration;
+    m["grid_intervals"] = r.stats.grid_intervals;
+    m["max_velocity_ratio_1khz"] = r.stats.max_velocity_ratio_1khz;
+    m["max_acceleration_ratio_1khz"] = r.stats.max_acceleration_ratio_1khz;
+    m["max_tcp_speed_ratio_1khz"] = r.stats.max_tcp_speed_ratio_1khz;
+    json shortfalls = json::array();
+    for (const SpeedShortfall& s : r.speed_shortfalls) {
+      shortfalls.push_back({{"first_waypoint", s.first_waypoint},
+                            {"last_waypoint", s.last_waypoint},
+                            {"start_time_s", s.start_time},
+                            {"end_time_s", s.end_time},
+                            {"min_speed_m_s", s.min_speed}});
+    }
+    m["process_speed_shortfalls"] = std::move(shortfalls);
+    return "ok";
+  }
+
+  // ------------------------------------------------------------------------------ outputs
+  std::string script_stage(json& m, PlanResult& result) {
+    const JobOutput& out = job_.output;
+    UrScriptOptions o;
+    o.layout = out.layout == "paper" ? UrScriptLayout::kPaper : UrScriptLayout::kProgram;
+    if (out.frame == "absolute") o.frame = UrScriptFrame::kAbsolute;
+    if (out.frame == "relative") o.frame = UrScriptFrame::kRelative;
+    if (out.move == "movel") o.move = MoveType::kMoveL;
+    if (out.move == "movej") o.move = MoveType::kMoveJ;
+    if (out.move == "movep") o.move = MoveType::kMoveP;
+    if (out.move == "servoj") o.move = MoveType::kServoJ;
+    if (out.blend == "auto") o.blend = BlendMode::kAuto;
+    if (out.blend == "fixed") o.blend = BlendMode::kFixed;
+    if (out.blend == "none") o.blend = BlendMode::kNone;
+    o.blend_radius = out.blend_radius;
+    o.blend_tolerance = out.blend_tolerance;
+    o.loops = static_cast<int>(out.loops);
+    o.name = out.name;
+    o.tool_speed = job_.process.travel_speed;
+    o.use_times = job_.planner.retime != "none";
+    if (!job_.tool.tcp.isZero()) o.tcp = job_.tool.tcp;
+    const std::string& io = job_.process.io;
+    o.process_output.kind = io == "standard"       ? ProcessOutputKind::kStandard
+                            : io == "configurable" ? ProcessOutputKind::kConfigurable
+                            : io == "tool"         ? ProcessOutputKind::kTool
+                                                   : ProcessOutputKind::kNone;
+    o.process_output.index = static_cast<int>(job_.process.io_index);
+    try {
+      validate_urscript_options(o);
+    } catch (const std::invalid_argument& e) {
+      throw StageFailure{PlanStatus::kBadInput, std::string("output: ") + e.what(), {}};
+    }
+    UrScriptResult r = generate_urscript(traj_, o);
+    if (!r.ok()) throw StageFailure{PlanStatus::kInternal, r.message, r.waypoint};
+    m["lines"] = r.stats.lines;
+    m["bytes"] = r.stats.bytes;
+    m["moves"] = r.stats.moves;
+    m["blends"] = r.stats.blends;
+    m["max_corner_deviation_m"] = r.stats.max_corner_deviation;
+    m["warnings"] = r.warnings;
+    program_ = std::move(r.script);
+    result.process_length = process_length_;
+    return "ok";
+  }
+
+  std::string check_stage(json& m) {
+    ScriptCheckOptions o;
+    o.robot = &robot_;
+    o.joint_limits = limits_;
+    o.against = &traj_;
+    if (!traj_.waypoints.empty()) {
+      const Waypoint& first = traj_.waypoints.front();
+      o.start_tcp_pose = first.X_BT();
+      if (first.q) o.start_joints = *first.q;
+    }
+    const ScriptCheckResult r = check_urscript(program_, o);
+    m["errors"] = r.error_count();
+    m["warnings"] = r.warning_count();
+    m["targets_matched"] = r.against.targets;
+    m["matched"] = r.against.matched;
+    if (!r.ok() || !r.against.matched) {
+      std::string first = "the generated program does not pass its replay check";
+      for (const ScriptFinding& f : r.findings) {
+        if (f.severity != ScriptSeverity::kError) continue;
+        first += ": line " + std::to_string(f.line) + ": " + f.message;
+        break;
+      }
+      throw StageFailure{PlanStatus::kInternal, first, {}};
+    }
+    return "ok";
+  }
+
+  std::string report_json(const PlanResult& result) const {
+    json j;
+    j["urcam"] = request_.version;
+    j["job"] = job_.file.filename().string();
+    j["status"] = to_string(result.status);
+    j["message"] = result.message;
+    j["robot"] = robot_.name();
+    json stages = json::array();
+    for (const PlanStageReport& s : stages_) {
+      json e;
+      e["stage"] = s.name;
+      e["status"] = s.status;
+      if (report_.timings) e["seconds"] = s.seconds;
+      e["metrics"] = json::parse(s.metrics_json);
+      stages.push_back(std::move(e));
+    }
+    j["stages"] = std::move(stages);
+    json failures = json::array();
+    for (const PlanFailure& f : result.failures) {
+      failures.push_back({{"stage", f.stage}, {"waypoint", f.waypoint}, {"reason", f.reason}});
+    }
+    j["failures"] = std::move(failures);
+    j["summary"] = {{"waypoints", result.waypoints},
+                    {"duration_s", result.duration},
+                    {"process_length_m", result.process_length}};
+    j["configuration"] = job_.effective_yaml;
+    return j.dump(2) + "\n";
+  }
+
+  const JobConfig& job_;
+  const RobotModel& robot_;
+  const PlanRequest& request_;
+  PlanReportOptions report_;
+  JointLimits limits_;
+  Isometry3 X_FT_ = Isometry3::Identity();
+  Trajectory traj_;
+  std::string program_;
+  double process_length_ = 0.0;
+  std::string current_stage_ = "setup";
+  std::vector<PlanStageReport> stages_;
+};
+
+}  // namespace
+
+const char* to_string(PlanStatus status) {
+  switch (status) {
+    case PlanStatus::kPlanned:
+      return "planned";
+    case PlanStatus::kBadInput:
+      return "bad input";
+    case PlanStatus::kInfeasible:
+      return "infeasible";
+    case PlanStatus::kInternal:
+      return "internal error";
+  }
+  return "unknown";
+}
+
+PlanResult plan_job(const PlanRequest& request, const PlanReportOptions& report) {
+  if (request.job == nullptr) throw std::invalid_argument("plan_job: expected a job, got null");
+  if (request.robot == nullptr) {
+    throw std::invalid_argument("plan_job: expected a robot model, got null");
+  }
+  return Runner(request, report).run();
+}
+
+}  // namespace urcam

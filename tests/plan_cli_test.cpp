@@ -1,0 +1,212 @@
+// `urcam plan` run as a child process: the drawing example end to end (independently re-checked),
+// determinism, overrides, the documented exit codes for ten kinds of broken jobs, and no partial
+// output after an interrupted run.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "cli_support.hpp"
+#include "urcam/core/pose.hpp"
+#include "urcam/core/trajectory_csv.hpp"
+#include "urcam/robots/robot_loader.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using urcam::test::describe;
+using urcam::test::read_text;
+using urcam::test::run_urcam;
+using urcam::test::TempDir;
+using urcam::test::write_text;
+
+const fs::path kExamples = fs::path(URCAM_SOURCE_DIR) / "examples";
+const std::string kDrawingJob = (kExamples / "drawing" / "job.yaml").string();
+
+const urcam::RobotModel& ur5() {
+  static const urcam::RobotModel robot = urcam::robots::load_robot("ur5");
+  return robot;
+}
+
+/// A job in `dir` drawing the example's horse, with `extra` appended (YAML).
+std::string horse_job(const TempDir& dir, const std::string& extra = "") {
+  const std::string job = "path:\n  source: image\n  image: " +
+                          (kExamples / "data" / "horse.png").string() +
+                          "\n  max_waypoints: 120\n" + extra;
+  write_text(dir.path("job.yaml"), job);
+  return dir.path("job.yaml").string();
+}
+
+TEST(PlanCli, DrawingExamplePlansAChecksProgram) {
+  TempDir out("plan_drawing");
+  const auto r = run_urcam({"plan", kDrawingJob, "-o", out.path().string(), "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  for (const char* f : {"trajectory.csv", "program.script", "report.json", "path-preview.png"}) {
+    EXPECT_TRUE(fs::is_regular_file(out.path(f))) << f;
+  }
+  // An independent replay of the written program against the written trajectory.
+  const auto check = run_urcam({"check", out.path("program.script").string(), "--against",
+                                out.path("trajectory.csv").string(), "--robot", "ur5"});
+  EXPECT_EQ(check.exit_code, 0) << describe(check);
+
+  const urcam::Trajectory t = urcam::read_trajectory_csv(out.path("trajectory.csv"));
+  ASSERT_GT(t.waypoints.size(), 400u);
+  const urcam::Isometry3 X_FT = urcam::pose_from_vector((urcam::Vector6() << 0, 0, 0.1, 0, 0, 0)
+                                                            .finished());
+  double process_length = 0.0;
+  double t_prev = -1.0;
+  for (std::size_t k = 0; k < t.waypoints.size(); ++k) {
+    const urcam::Waypoint& w = t.waypoints[k];
+    ASSERT_TRUE(w.q && w.pose_BT && w.t) << k;
+    // The joints reach the pose (forward kinematics, pen TCP 100 mm).
+    const urcam::Isometry3 X = ur5().forward(*w.q) * X_FT;
+    EXPECT_LT((X.translation() - w.X_BT().translation()).norm(), 1e-9) << k;
+    EXPECT_GT(*w.t, t_prev) << k;
+    t_prev = *w.t;
+    if (w.process.value_or(false)) {
+      // On the paper's board: Base y = -300 mm, x in [0, 0.2], z in [0.3, 0.5].
+      EXPECT_NEAR(w.X_BT().translation().y(), -0.3, 1e-12) << k;
+      EXPECT_GE(w.X_BT().translation().x(), -1e-9);
+      EXPECT_LE(w.X_BT().translation().x(), 0.2 + 1e-9);
+      EXPECT_GE(w.X_BT().translation().z(), 0.3 - 1e-9);
+      EXPECT_LE(w.X_BT().translation().z(), 0.5 + 1e-9);
+      // Consecutive joint configurations are close (no branch flip).
+      EXPECT_LT((*w.q - *t.waypoints[k - 1].q).cwiseAbs().maxCoeff(), 0.2) << k;
+      process_length += (w.X_BT().translation() - t.waypoints[k - 1].X_BT().translation()).norm();
+    }
+  }
+  const auto report = nlohmann::json::parse(read_text(out.path("report.json")));
+  EXPECT_EQ(report["status"], "planned");
+  EXPECT_NEAR(report["summary"]["process_length_m"].get<double>(), process_length, 1e-9);
+  // At 50 mm/s the drawing cannot take less than its length / speed.
+  EXPECT_GE(report["summary"]["duration_s"].get<double>(), process_length / 0.05);
+  EXPECT_DOUBLE_EQ(report["summary"]["duration_s"].get<double>(), t.waypoints.back().t.value());
+  EXPECT_EQ(report["stages"].size(), 6u);
+}
+
+TEST(PlanCli, SameJobGivesByteIdenticalOutputs) {
+  TempDir in("plan_det_in");
+  TempDir a("plan_det_a");
+  TempDir b("plan_det_b");
+  const std::string job = horse_job(in);
+  ASSERT_EQ(run_urcam({"plan", job, "-o", a.path().string(), "--quiet"}).exit_code, 0);
+  ASSERT_EQ(run_urcam({"plan", job, "-o", b.path().string(), "--quiet"}).exit_code, 0);
+  for (const char* f : {"trajectory.csv", "program.script", "report.json", "path-preview.png"}) {
+    EXPECT_EQ(read_text(a.path(f)), read_text(b.path(f))) << f;
+  }
+}
+
+TEST(PlanCli, OverridesDumpAndJsonSummary) {
+  TempDir in("plan_set");
+  const std::string job = horse_job(in);
+  const auto dump = run_urcam({"plan", job, "--set", "process.speed=20 mm/s", "--move", "movep",
+                               "--dump-config"});
+  ASSERT_EQ(dump.exit_code, 0) << describe(dump);
+  EXPECT_NE(dump.out.find("  speed: 0.02\n"), std::string::npos) << dump.out;
+  EXPECT_NE(dump.out.find("  move: \"movep\"\n"), std::string::npos) << dump.out;
+
+  TempDir out("plan_json");
+  const auto r = run_urcam({"plan", job, "-o", out.path().string(), "--json", "--speed", "0.1"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["status"], "planned");
+  EXPECT_GT(j["waypoints"].get<int>(), 100);
+  EXPECT_TRUE(r.err.empty()) << r.err;  // --json: nothing else printed
+  const auto report = nlohmann::json::parse(read_text(out.path("report.json")));
+  EXPECT_NE(report["configuration"].get<std::string>().find("  speed: 0.1\n"), std::string::npos);
+}
+
+struct BrokenJob {
+  const char* name;
+  std::string yaml;  // appended to the horse job, or the whole job when `whole`
+  bool whole;
+  int exit_code;
+  std::string message;  // expected in stderr
+};
+
+TEST(PlanCli, BrokenJobsGiveTheDocumentedExitCodeAndPlace) {
+  TempDir in("plan_broken");
+  cv::imwrite(in.path("blank.png").string(), cv::Mat(64, 64, CV_8UC1, cv::Scalar(255)));
+  const std::string horse = (kExamples / "data" / "horse.png").string();
+  const std::string job = in.path("job.yaml").string();
+  const std::vector<BrokenJob> cases = {
+      {"unknown key", "process:\n  sped: 1\n", false, 2,
+       job + ":6:3: unknown key 'process.sped' (did you mean 'process.speed'?)"},
+      {"wrong type", "process:\n  speed: [1, 2]\n", false, 2,
+       job + ":6:10: process.speed: expected a speed"},
+      {"negative speed", "process:\n  speed: -5 mm/s\n", false, 2,
+       job + ":6:10: process.speed: -0.005 is out of range"},
+      {"missing mesh", "part:\n  mesh: nothere.stl\n", false, 2,
+       job + ":6:9: part.mesh: file '" + in.path("nothere.stl").string() + "' not found"},
+      {"unit typo", "process:\n  approach: 20 mn\n", false, 2,
+       job + ":6:13: process.approach: '20 mn' has unknown unit 'mn'"},
+      {"robot file missing", "robot:\n  model: arms/my_ur.urdf\n", false, 2,
+       job + ":6:10: robot.model: file '" + in.path("arms/my_ur.urdf").string() + "' not found"},
+      {"unknown robot", "robot:\n  model: ur7\n", false, 2, job + ":6:10: robot.model: unknown robot 'ur7'"},
+      {"empty image", "path:\n  source: image\n  image: blank.png\n", true, 2,
+       "path: " + in.path("blank.png").string()},
+      {"unreachable placement", "  plane: pose\n  plane_pose: [3, 0, 0.1, 0, 0, 0]\n", false, 3,
+       "joint path: waypoint 0"},
+      {"picks without a part", "path:\n  source: surface\n  picks: [[0, 0, 0], [1, 0, 0]]\n",
+       true, 2, job + ":2:11: path.source surface needs part.mesh"},
+  };
+  for (const BrokenJob& c : cases) {
+    TempDir out("plan_broken_out");
+    if (c.whole) {
+      write_text(in.path("job.yaml"), c.yaml);
+    } else {
+      write_text(in.path("job.yaml"), "path:\n  source: image\n  image: " + horse +
+                                          "\n  max_waypoints: 50\n" + c.yaml);
+    }
+    const auto r = run_urcam({"plan", job, "-o", out.path().string(), "--quiet"});
+    EXPECT_EQ(r.exit_code, c.exit_code) << c.name << "\n" << describe(r);
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.name << "\n" << describe(r);
+    // Nothing but (on a stage failure) the report is written.
+    EXPECT_FALSE(fs::exists(out.path("trajectory.csv"))) << c.name;
+    EXPECT_FALSE(fs::exists(out.path("program.script"))) << c.name;
+  }
+}
+
+TEST(PlanCli, UsageAndOutputFolderErrors) {
+  TempDir in("plan_usage");
+  const std::string job = horse_job(in);
+  const auto no_out = run_urcam({"plan", job});
+  EXPECT_EQ(no_out.exit_code, 1) << describe(no_out);
+  EXPECT_NE(no_out.err.find("expected -o OUTDIR"), std::string::npos);
+  const auto bad_flag = run_urcam({"plan", job, "-o", in.path("o").string(), "--sped", "1"});
+  EXPECT_EQ(bad_flag.exit_code, 1) << describe(bad_flag);
+  // An output "folder" below a regular file cannot be created.
+  write_text(in.path("file.txt"), "x");
+  const auto r = run_urcam({"plan", job, "-o", in.path("file.txt").string() + "/out"});
+  EXPECT_EQ(r.exit_code, 2) << describe(r);
+  EXPECT_NE(r.err.find("-o: cannot create the output folder"), std::string::npos) << r.err;
+}
+
+TEST(PlanCli, InterruptedRunLeavesNoPartialOutput) {
+  TempDir out("plan_kill");
+  // Kill the planner while it is in its joint/retiming stages (the drawing job needs seconds).
+  const std::string cmd = urcam::test::shell_quote(URCAM_CLI_EXE) + " plan " +
+                          urcam::test::shell_quote(kDrawingJob) + " -o " +
+                          urcam::test::shell_quote(out.path().string()) +
+                          " --quiet & pid=$!; sleep 0.4; kill -9 $pid; wait $pid; exit 0";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  std::vector<std::string> left;
+  for (const auto& e : fs::directory_iterator(out.path())) left.push_back(e.path().string());
+  EXPECT_TRUE(left.empty()) << left.front();
+}
+
+TEST(PlanCli, ReferenceIsPrinted) {
+  const auto r = run_urcam({"plan", "--print-reference"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.out.find("| `process.speed` | a speed | `50 mm/s` |"), std::string::npos) << r.out;
+}
+
+}  // namespace
