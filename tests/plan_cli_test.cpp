@@ -92,6 +92,60 @@ TEST(PlanCli, DrawingExamplePlansAChecksProgram) {
   EXPECT_EQ(report["stages"].size(), 6u);
 }
 
+/// Plans examples/NAME/job.yaml into `out`, re-checks the program independently and returns the
+/// report.
+nlohmann::json plan_example(const std::string& name, const TempDir& out) {
+  const std::string job = (kExamples / name / "job.yaml").string();
+  const auto r = run_urcam({"plan", job, "-o", out.path().string(), "--quiet"});
+  EXPECT_EQ(r.exit_code, 0) << name << "\n" << describe(r);
+  const auto check = run_urcam({"check", out.path("program.script").string(), "--against",
+                                out.path("trajectory.csv").string(), "--robot", "ur5"});
+  EXPECT_EQ(check.exit_code, 0) << name << "\n" << describe(check);
+  return nlohmann::json::parse(read_text(out.path("report.json")));
+}
+
+TEST(PlanCli, TumblerExampleFollowsTheCylinder) {
+  TempDir out("plan_tumbler");
+  const nlohmann::json report = plan_example("tumbler", out);
+  // Three picks 60 deg apart on a 40 mm radius, 128 facets: the geodesic at constant height is
+  // the polygon's arc, about 120 deg * 40 mm * sin(pi/128) / (pi/128); the 2 mm chords between
+  // waypoints cut the polygon's corners and the end picks lie between facet corners, which
+  // together stay below 0.05 %.
+  const double facets = 128.0;
+  const double expected = 2.0 * std::acos(-1.0) / 3.0 * 0.040 *
+                          std::sin(std::acos(-1.0) / facets) / (std::acos(-1.0) / facets);
+  EXPECT_NEAR(report["summary"]["process_length_m"].get<double>(), expected, 5e-4 * expected);
+  const urcam::Trajectory t = urcam::read_trajectory_csv(out.path("trajectory.csv"));
+  for (const urcam::Waypoint& w : t.waypoints) {
+    if (!w.process.value_or(false)) continue;
+    // On the wall (radius 40 mm about the tumbler's axis at Base (0, -0.45)) at 55 mm height.
+    const urcam::Vector3 p = w.X_BT().translation();
+    EXPECT_NEAR(std::hypot(p.x(), p.y() + 0.45), 0.040, 1.3e-5);
+    EXPECT_NEAR(p.z(), 0.055, 1e-9);
+    // The pen points into the wall: tool Z is the inward radial direction.
+    const urcam::Vector3 z = w.X_BT().linear().col(2);
+    const urcam::Vector3 inward = -urcam::Vector3(p.x(), p.y() + 0.45, 0.0).normalized();
+    EXPECT_GT(z.dot(inward), std::cos(std::acos(-1.0) / 128.0) - 1e-9);
+  }
+}
+
+TEST(PlanCli, GlueBeadExampleHoldsTheSpeedAwayFromCorners) {
+  TempDir out("plan_glue");
+  const nlohmann::json report = plan_example("glue_bead", out);
+  // A closed loop 10 mm inside a 300 x 200 mm face: 2 * (280 + 180) mm.
+  EXPECT_NEAR(report["summary"]["process_length_m"].get<double>(), 0.92, 1e-9);
+  const std::string program = read_text(out.path("program.script"));
+  EXPECT_NE(program.find("set_tool_digital_out(0, True)"), std::string::npos);
+  // The speed drops below 20 mm/s only at the start, the four corners and the end, and there by
+  // at most a few percent.
+  const auto& retime = report["stages"][3]["metrics"];
+  EXPECT_LE(retime["process_speed_shortfalls"].size(), 6u);
+  for (const auto& s : retime["process_speed_shortfalls"]) {
+    EXPECT_GT(s["min_speed_m_s"].get<double>(), 0.018);
+  }
+  EXPECT_LE(retime["max_tcp_speed_ratio_1khz"].get<double>(), 1.0 + 1e-6);
+}
+
 TEST(PlanCli, SameJobGivesByteIdenticalOutputs) {
   TempDir in("plan_det_in");
   TempDir a("plan_det_a");
@@ -157,6 +211,10 @@ TEST(PlanCli, BrokenJobsGiveTheDocumentedExitCodeAndPlace) {
        "joint path: waypoint 0"},
       {"picks without a part", "path:\n  source: surface\n  picks: [[0, 0, 0], [1, 0, 0]]\n",
        true, 2, job + ":2:11: path.source surface needs part.mesh"},
+      {"picks off the part",
+       "part: {mesh: " + (kExamples / "tumbler" / "tumbler.stl").string() +
+           "}\npath:\n  source: surface\n  picks: [[40 mm, 0, 55 mm], [0, 60 mm, 55 mm]]\n",
+       true, 2, job + ":4:10: path.picks: pick 2"},
   };
   for (const BrokenJob& c : cases) {
     TempDir out("plan_broken_out");

@@ -13,11 +13,15 @@
 
 #include "urcam/core/branch_choice.hpp"
 #include "urcam/core/image_path.hpp"
+#include "urcam/core/mesh.hpp"
+#include "urcam/core/path_poses.hpp"
+#include "urcam/core/surface_path.hpp"
 #include "urcam/core/pose.hpp"
 #include "urcam/core/retime.hpp"
 #include "urcam/core/trajectory_csv.hpp"
 #include "urcam/core/urscript_check.hpp"
 #include "urcam/core/urscript_writer.hpp"
+#include "urcam/solvers/mesh_query.hpp"
 
 namespace urcam {
 namespace {
@@ -154,16 +158,74 @@ class Runner {
       // A path CSV carries its own joints, if any; the planner chooses them again.
       for (Waypoint& w : traj_.waypoints) w.q.reset();
     } else {
-      throw StageFailure{PlanStatus::kBadInput,
-                         "path.source surface is not available in this build of urcam plan yet "
-                         "(use urcam surface to make a path CSV, then path.source csv)",
-                         {}};
+      surface_source(m);
     }
     if (traj_.waypoints.empty()) {
       throw StageFailure{PlanStatus::kBadInput, "the path has no waypoints", {}};
     }
     m["waypoints"] = traj_.waypoints.size();
     return "ok";
+  }
+
+  /// Picks on the part → surface path → tool poses, with approach and retract moves.
+  void surface_source(json& m) {
+    const JobPart& part = job_.part;
+    MeshLoadOptions lo;
+    lo.units = part.units == "cm"  ? LengthUnit::kCentimetre
+               : part.units == "m" ? LengthUnit::kMetre
+               : part.units == "in" ? LengthUnit::kInch
+                                    : LengthUnit::kMillimetre;
+    lo.up = part.up == "y" ? UpAxis::kY : UpAxis::kZ;
+    MeshLoadResult mesh = load_stl(part.mesh, lo);
+    if (!mesh.ok()) throw StageFailure{PlanStatus::kBadInput, mesh.message, {}};
+    m["mesh_triangles"] = mesh.report.triangles_kept;
+    m["mesh_boundary_edges"] = mesh.report.boundary_edges;
+    m["mesh_non_manifold_edges"] = mesh.report.non_manifold_edges;
+    m["mesh_components"] = mesh.report.components;
+    const MeshClosestPointIndex index(mesh.mesh);
+    // Picks in the job are in the part frame; 1 mm is what a click on a rendered part or a
+    // coordinate copied from CAD is good for.
+    constexpr double kPickTolerance = 1e-3;
+    const SnapResult snap = snap_picks(index, job_.path.picks, kPickTolerance);
+    if (!snap.ok()) {
+      throw StageFailure{PlanStatus::kBadInput,
+                         job_.where("path.picks") + "path.picks: " + snap.message, {}};
+    }
+    std::vector<SurfacePoint> picks = snap.picks;
+    if (job_.path.closed) picks.push_back(picks.front());
+    const SurfaceTopology topology(mesh.mesh);
+    SurfacePathOptions so;
+    so.method = job_.path.method == "plane" ? SurfaceMethod::kPlane : SurfaceMethod::kGeodesic;
+    so.step = job_.path.step;
+    PathPoseOptions po;
+    po.lead_angle = job_.process.lead_angle;
+    po.work_angle = job_.process.work_angle;
+    po.standoff = job_.process.standoff;
+    po.X_BP = pose_from_vector(part.pose);
+    SurfaceToolpath tp = plan_surface_toolpath(topology, picks, so, po);
+    if (!tp.ok()) throw StageFailure{PlanStatus::kBadInput, tp.path.message, {}};
+    m["method"] = job_.path.method;
+    m["surface_length_m"] = tp.path.length;
+    m["max_normal_change_rad"] = tp.poses.max_normal_change;
+    traj_ = std::move(tp.trajectory);
+    // Approach before the bead and retract after it, along tool -Z at travel speed.
+    if (!traj_.waypoints.empty()) {
+      traj_.waypoints.front().process = false;
+      auto lifted = [](const Waypoint& w, double d) {
+        Waypoint out = w;
+        out.pose_BT = pose_to_vector(w.X_BT() * Eigen::Translation3d(0.0, 0.0, -d));
+        out.process = false;
+        return out;
+      };
+      if (job_.process.approach > 0.0) {
+        traj_.waypoints.insert(traj_.waypoints.begin(),
+                               lifted(traj_.waypoints.front(), job_.process.approach));
+      }
+      if (job_.process.retract > 0.0) {
+        const Waypoint last = lifted(traj_.waypoints.back(), job_.process.retract);
+        traj_.waypoints.push_back(last);
+      }
+    }
   }
 
   // ------------------------------------------------------------------------------ poses
@@ -178,7 +240,10 @@ class Runner {
     for (std::size_t k = 0; k < traj_.waypoints.size(); ++k) {
       Waypoint w = traj_.waypoints[k];
       Isometry3 X = w.X_BT();
-      if (pr.standoff != 0.0) X = X * Eigen::Translation3d(0.0, 0.0, -pr.standoff);
+      // Surface poses carry their standoff already (along the surface normal).
+      if (pr.standoff != 0.0 && job_.path.source != "surface") {
+        X = X * Eigen::Translation3d(0.0, 0.0, -pr.standoff);
+      }
       w.pose_BT = pose_to_vector(X);
       const bool on = w.process.value_or(false);
       if (!w.speed) w.speed = on ? pr.speed : pr.travel_speed;

@@ -1,0 +1,32 @@
+# A fillet weld at the foot of a tube standing on a plate: plate 250 x 250 x 10 mm with a tube
+# 50 mm across and 150 mm tall on its centre (plate_tube.stl, made by
+# scripts/make-example-parts.sh), in front of a UR5. The torch follows the half of the seam that
+# faces the robot, tilted 45 deg between tube and plate, with the tube, the plate and the arm
+# checked for collisions.
+#   urcam plan examples/fillet_weld/job.yaml -o build/example/fillet_weld
+robot:
+  model: ur5
+tool:
+  tcp: [0, 0, 180 mm, 0, 0, 0]        # straight torch, contact tip 180 mm from the flange
+  geometry: cylinder:15 mm,170 mm     # torch body; the last 10 mm (nozzle) may touch the weld
+  tip_allowance: 10 mm
+part:
+  mesh: plate_tube.stl
+  pose: [0, -450 mm, 0, 0, 0, 0]
+path:
+  source: surface
+  picks:                              # on the tube wall 1 mm above the plate, part frame
+    - [25 mm, 0, 1 mm]                # 0 deg
+    - [0, 25 mm, 1 mm]                # 90 deg: facing the robot
+    - [-25 mm, 0, 1 mm]               # 180 deg
+  step: 2 mm
+process:
+  speed: 8 mm/s                       # travel speed of the weld
+  work_angle: 45 deg                  # torch halfway between tube wall and plate
+  approach: 20 mm
+  retract: 20 mm
+  io: standard                        # arc on/off on standard digital output 1
+  io_index: 1
+planner:
+  free_z: 180 deg                     # round torch nozzle
+  collision_margin: 5 mm
