@@ -34,3 +34,26 @@ urcam_set_warnings(bench_mesh)
 add_executable(bench_branch_choice bench_branch_choice.cpp)
 target_link_libraries(bench_branch_choice PRIVATE urcam::robots benchmark::benchmark)
 urcam_set_warnings(bench_branch_choice)
+
+# Surface paths on a 100 000-triangle wavy plate (geodesic, plane, poses), closest-point queries
+# and the 1 000 000-triangle topology and FCL index builds (urcam::core surface_path,
+# urcam::solvers mesh_query). Run: build/benchmarks/bench_surface --benchmark_repetitions=5
+# --benchmark_report_aggregates_only=true
+add_executable(bench_surface bench_surface.cpp)
+target_link_libraries(bench_surface PRIVATE urcam::core urcam::solvers benchmark::benchmark)
+urcam_set_warnings(bench_surface)
+
+# Collision queries (urcam::solvers collision): whole UR5 cell, tool vs a 100 000-triangle part,
+# the solver hook, the segment check; OBBRSS / RSS / kIOS. Run: build/benchmarks/bench_collision
+# --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+add_executable(bench_collision bench_collision.cpp)
+target_compile_definitions(bench_collision PRIVATE URCAM_SHARED_DATA_DIR="${URCAM_BENCH_SHARED_DATA_DIR}")
+target_link_libraries(bench_collision PRIVATE urcam::solvers urcam::robots benchmark::benchmark)
+urcam_set_warnings(bench_collision)
+
+# Stage 1 + stage 2 of the joint-path solver (urcam::solvers solve_path), N = 100 / 1000 exact
+# Hessian, N = 100 L-BFGS. Run: build/benchmarks/bench_path_nlp --benchmark_repetitions=5
+# --benchmark_report_aggregates_only=true
+add_executable(bench_path_nlp bench_path_nlp.cpp)
+target_link_libraries(bench_path_nlp PRIVATE urcam::solvers urcam::robots benchmark::benchmark)
+urcam_set_warnings(bench_path_nlp)

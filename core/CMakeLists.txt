@@ -23,11 +23,14 @@ add_library(urcam_core
   src/retime_spline.cpp
   src/mesh_stl.cpp
   src/mesh_build.cpp
+  src/surface_topology.cpp src/surface_geodesic.cpp src/surface_plane.cpp src/surface_path.cpp src/path_poses.cpp
   src/branch_choice.cpp
   src/units.cpp
   src/job_file.cpp
+  src/html_report.cpp
 )
 add_library(urcam::core ALIAS urcam_core)
+include(${PROJECT_SOURCE_DIR}/tools/web/viewer_assets.cmake)  # HTML report page (urcam view)
 # The URScript function list of the script checker (core/data/urscript_functions.tsv, made by
 # scripts/convert-urscript-functions.sh) is compiled in, so no data file is looked up at run time.
 set(URCAM_CORE_SOURCE_DIR ${CMAKE_CURRENT_SOURCE_DIR})

@@ -15,8 +15,14 @@ add_library(urcam_solvers
   src/problem_setup.cpp
   src/derivative_check.cpp
   src/ipopt_solver.cpp
+  src/retime_jerk.cpp
   src/nlopt_solver.cpp
   src/plan.cpp
+  src/collision_scene.cpp
+  src/collision_query.cpp
+  src/mesh_query.cpp
+  src/path_problem.cpp
+  src/path_solve.cpp
 )
 add_library(urcam::solvers ALIAS urcam_solvers)
 set_target_properties(urcam_solvers PROPERTIES EXPORT_NAME solvers OUTPUT_NAME urcam_solvers
@@ -25,7 +31,7 @@ target_compile_features(urcam_solvers PUBLIC cxx_std_20)
 target_include_directories(urcam_solvers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(urcam_solvers PUBLIC Eigen3::Eigen PRIVATE PkgConfig::IPOPT NLopt::nlopt fcl
+target_link_libraries(urcam_solvers PUBLIC Eigen3::Eigen urcam::core PRIVATE PkgConfig::IPOPT NLopt::nlopt fcl
   nlohmann_json::nlohmann_json)
 urcam_set_warnings(urcam_solvers)
 

@@ -125,14 +125,17 @@ TEST_F(JobFile, WrongTypesAndRangesNameTheLine) {
   EXPECT_EQ(error(std::string(kImageJob) + "process:\n  speed: -5 mm/s\n"),
             job() + ":5:10: process.speed: -0.005 is out of range (expected > 0 and <= 5)");
   EXPECT_EQ(error(std::string(kImageJob) + "  step: 20 mn\n"),
-            job() + ":4:9: path.step: '20 mn' has unknown unit 'mn'; expected a length (m, mm, "
-                    "cm, in)");
+            job() +
+                ":4:9: path.step: '20 mn' has unknown unit 'mn'; expected a length (m, mm, "
+                "cm, in)");
   EXPECT_EQ(error(std::string(kImageJob) + "tool:\n  tcp: [0, 0, 1]\n"),
-            job() + ":5:8: tool.tcp: expected a pose [x, y, z, rx, ry, rz] (a list of 6 values), "
-                    "got 3 values");
+            job() +
+                ":5:8: tool.tcp: expected a pose [x, y, z, rx, ry, rz] (a list of 6 values), "
+                "got 3 values");
   EXPECT_EQ(error(std::string(kImageJob) + "  mode: centreline\n"),
-            job() + ":4:9: path.mode: expected one of outline, centerline, got 'centreline' (did "
-                    "you mean 'centerline'?)");
+            job() +
+                ":4:9: path.mode: expected one of outline, centerline, got 'centreline' (did "
+                "you mean 'centerline'?)");
   EXPECT_EQ(error(std::string(kImageJob) + "output:\n  loops: 2.5\n"),
             job() + ":5:10: output.loops: expected a whole number, got '2.5'");
   EXPECT_EQ(error(std::string(kImageJob) + "process:\n  io: tool\n  io_index: 3\n"),
@@ -140,7 +143,8 @@ TEST_F(JobFile, WrongTypesAndRangesNameTheLine) {
   EXPECT_EQ(error("path: [1, 2]\n"), job() + ":1:7: section 'path': expected a mapping of keys");
   EXPECT_EQ(error("path:\n  source: image\n  source: csv\n"),
             job() + ":3:3: key 'path.source' given twice");
-  EXPECT_EQ(error("path: {source: image\n"), job() + ":2:1: not valid YAML: end of map flow not found");
+  EXPECT_EQ(error("path: {source: image\n"),
+            job() + ":2:1: not valid YAML: end of map flow not found");
 }
 
 TEST_F(JobFile, MissingKeysAndFiles) {
@@ -148,11 +152,10 @@ TEST_F(JobFile, MissingKeysAndFiles) {
             job() + ":1:1: missing key 'path.source' (expected image, surface or csv)");
   EXPECT_EQ(error("path:\n  source: image\n"), job() + ":2:11: path.source image needs path.image");
   EXPECT_EQ(error("path:\n  source: image\n  image: nothere.png\n"),
-            job() + ":3:10: path.image: file '" + (dir_ / "nothere.png").string() +
-                "' not found");
-  EXPECT_EQ(error("robot: {model: robots/arm.urdf}\n" + std::string(kImageJob)),
-            job() + ":1:16: robot.model: file '" + (dir_ / "robots/arm.urdf").string() +
-                "' not found");
+            job() + ":3:10: path.image: file '" + (dir_ / "nothere.png").string() + "' not found");
+  EXPECT_EQ(
+      error("robot: {model: robots/arm.urdf}\n" + std::string(kImageJob)),
+      job() + ":1:16: robot.model: file '" + (dir_ / "robots/arm.urdf").string() + "' not found");
   EXPECT_EQ(error("path:\n  source: surface\n  picks: [[0,0,0],[1,0,0]]\n"),
             job() + ":2:11: path.source surface needs part.mesh");
   EXPECT_EQ(error("part: {mesh: part.stl}\npath:\n  source: surface\n  picks: [[0,0,0]]\n"),

@@ -143,6 +143,53 @@ TEST(KinematicChain, JacobianMatchesCentralFiniteDifferences) {
   }
 }
 
+// A point fixed in link frame k (local coordinates r) is at X_BL[k] * r; its position's central
+// finite differences in q are the independent truth for point_jacobian.
+TEST(KinematicChain, PointJacobianMatchesFiniteDifferencesInEveryFrame) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> gauss(0.0, 0.2);
+  ChainWorkspace ws;
+  ChainWorkspace ws_h;
+  Eigen::Matrix<double, 3, kNumJoints> J;
+  double worst = 0.0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const RandomChain c = make_random_chain(rng);
+    const KinematicChain chain(c.X_PJ, c.axes, c.tip);
+    const JointVector q = test::random_joints(rng);
+    const Vector3 r(gauss(rng), gauss(rng), gauss(rng));
+    chain.forward(q, ws);
+    for (int frame = -1; frame <= kNumJoints; ++frame) {
+      auto position = [&](const ChainWorkspace& w) -> Vector3 {
+        if (frame < 0) return r;
+        if (frame == kNumJoints) return w.X_BT * r;
+        return w.X_BL[frame] * r;
+      };
+      const Vector3 p_B = position(ws);
+      chain.point_jacobian(ws, frame, p_B, J);
+      const double h = 1e-6;
+      for (int j = 0; j < kNumJoints; ++j) {
+        JointVector qp = q;
+        JointVector qm = q;
+        qp[j] += h;
+        qm[j] -= h;
+        chain.forward(qp, ws_h);
+        const Vector3 pp = position(ws_h);
+        chain.forward(qm, ws_h);
+        const Vector3 pm = position(ws_h);
+        worst = std::max(worst, (J.col(j) - (pp - pm) / (2.0 * h)).cwiseAbs().maxCoeff());
+      }
+    }
+    // The tip column block equals the tip Jacobian's linear rows at the tip origin.
+    Matrix6 J_tip;
+    chain.jacobian_from_workspace(ws, J_tip);
+    chain.point_jacobian(ws, kNumJoints, ws.X_BT.translation(), J);
+    EXPECT_LT((J - J_tip.topRows<3>()).cwiseAbs().maxCoeff(), 1e-14);
+  }
+  EXPECT_LT(worst, 1e-8);
+  EXPECT_THROW(KinematicChain().point_jacobian(ws, 7, Vector3::Zero(), J), std::invalid_argument);
+  EXPECT_THROW(KinematicChain().point_jacobian(ws, -2, Vector3::Zero(), J), std::invalid_argument);
+}
+
 TEST(KinematicChain, RejectsZeroAxisAndNonRotation) {
   std::array<Isometry3, kNumJoints> X_PJ;
   X_PJ.fill(Isometry3::Identity());

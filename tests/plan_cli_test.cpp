@@ -38,9 +38,9 @@ const urcam::RobotModel& ur5() {
 
 /// A job in `dir` drawing the example's horse, with `extra` appended (YAML).
 std::string horse_job(const TempDir& dir, const std::string& extra = "") {
-  const std::string job = "path:\n  source: image\n  image: " +
-                          (kExamples / "data" / "horse.png").string() +
-                          "\n  max_waypoints: 120\n" + extra;
+  const std::string job =
+      "path:\n  source: image\n  image: " + (kExamples / "data" / "horse.png").string() +
+      "\n  max_waypoints: 120\n" + extra;
   write_text(dir.path("job.yaml"), job);
   return dir.path("job.yaml").string();
 }
@@ -59,8 +59,8 @@ TEST(PlanCli, DrawingExamplePlansAChecksProgram) {
 
   const urcam::Trajectory t = urcam::read_trajectory_csv(out.path("trajectory.csv"));
   ASSERT_GT(t.waypoints.size(), 400u);
-  const urcam::Isometry3 X_FT = urcam::pose_from_vector((urcam::Vector6() << 0, 0, 0.1, 0, 0, 0)
-                                                            .finished());
+  const urcam::Isometry3 X_FT =
+      urcam::pose_from_vector((urcam::Vector6() << 0, 0, 0.1, 0, 0, 0).finished());
   double process_length = 0.0;
   double t_prev = -1.0;
   for (std::size_t k = 0; k < t.waypoints.size(); ++k) {
@@ -112,8 +112,8 @@ TEST(PlanCli, TumblerExampleFollowsTheCylinder) {
   // waypoints cut the polygon's corners and the end picks lie between facet corners, which
   // together stay below 0.05 %.
   const double facets = 128.0;
-  const double expected = 2.0 * std::acos(-1.0) / 3.0 * 0.040 *
-                          std::sin(std::acos(-1.0) / facets) / (std::acos(-1.0) / facets);
+  const double expected = 2.0 * std::acos(-1.0) / 3.0 * 0.040 * std::sin(std::acos(-1.0) / facets) /
+                          (std::acos(-1.0) / facets);
   EXPECT_NEAR(report["summary"]["process_length_m"].get<double>(), expected, 5e-4 * expected);
   const urcam::Trajectory t = urcam::read_trajectory_csv(out.path("trajectory.csv"));
   for (const urcam::Waypoint& w : t.waypoints) {
@@ -146,6 +146,32 @@ TEST(PlanCli, GlueBeadExampleHoldsTheSpeedAwayFromCorners) {
   EXPECT_LE(retime["max_tcp_speed_ratio_1khz"].get<double>(), 1.0 + 1e-6);
 }
 
+TEST(PlanCli, FilletWeldExampleKeepsTheTorchClear) {
+  TempDir out("plan_fillet");
+  const nlohmann::json report = plan_example("fillet_weld", out);
+  // Half the seam round a 25 mm tube on 96 facets, 1 mm above the plate.
+  EXPECT_NEAR(report["summary"]["process_length_m"].get<double>(),
+              std::acos(-1.0) * 0.025 * std::sin(std::acos(-1.0) / 96) / (std::acos(-1.0) / 96),
+              2e-4);
+  const auto& collisions = report["stages"][3];
+  ASSERT_EQ(collisions["stage"], "collisions");
+  EXPECT_GE(collisions["metrics"]["min_clearance_minus_margin_m"].get<double>(), -1e-6);
+  EXPECT_EQ(collisions["metrics"]["segments_uncertain"], 0);
+  // An independent check of the written trajectory with the same cell, segments included.
+  const auto check =
+      run_urcam({"collide", out.path("trajectory.csv").string(), "--robot", "ur5", "--tcp",
+                 "0,0,180mm,0,0,0", "--tool", "cone:20mm,6mm,160mm", "--part",
+                 (kExamples / "fillet_weld" / "plate_tube.stl").string(), "--part-units", "mm",
+                 "--part-pose", "0,-450mm,0,0,0,0", "--margin", "4.99mm"});
+  EXPECT_EQ(check.exit_code, 0) << describe(check);
+  // The torch points down into the corner between tube wall and plate (work angle 45 deg).
+  const urcam::Trajectory t = urcam::read_trajectory_csv(out.path("trajectory.csv"));
+  for (const urcam::Waypoint& w : t.waypoints) {
+    if (!w.process.value_or(false)) continue;
+    EXPECT_NEAR(w.X_BT().linear().col(2).z(), -std::sqrt(0.5), 1e-6);
+  }
+}
+
 TEST(PlanCli, SameJobGivesByteIdenticalOutputs) {
   TempDir in("plan_det_in");
   TempDir a("plan_det_a");
@@ -161,8 +187,8 @@ TEST(PlanCli, SameJobGivesByteIdenticalOutputs) {
 TEST(PlanCli, OverridesDumpAndJsonSummary) {
   TempDir in("plan_set");
   const std::string job = horse_job(in);
-  const auto dump = run_urcam({"plan", job, "--set", "process.speed=20 mm/s", "--move", "movep",
-                               "--dump-config"});
+  const auto dump = run_urcam(
+      {"plan", job, "--set", "process.speed=20 mm/s", "--move", "movep", "--dump-config"});
   ASSERT_EQ(dump.exit_code, 0) << describe(dump);
   EXPECT_NE(dump.out.find("  speed: 0.02\n"), std::string::npos) << dump.out;
   EXPECT_NE(dump.out.find("  move: \"movep\"\n"), std::string::npos) << dump.out;
@@ -204,13 +230,14 @@ TEST(PlanCli, BrokenJobsGiveTheDocumentedExitCodeAndPlace) {
        job + ":6:13: process.approach: '20 mn' has unknown unit 'mn'"},
       {"robot file missing", "robot:\n  model: arms/my_ur.urdf\n", false, 2,
        job + ":6:10: robot.model: file '" + in.path("arms/my_ur.urdf").string() + "' not found"},
-      {"unknown robot", "robot:\n  model: ur7\n", false, 2, job + ":6:10: robot.model: unknown robot 'ur7'"},
+      {"unknown robot", "robot:\n  model: ur7\n", false, 2,
+       job + ":6:10: robot.model: unknown robot 'ur7'"},
       {"empty image", "path:\n  source: image\n  image: blank.png\n", true, 2,
        "path: " + in.path("blank.png").string()},
       {"unreachable placement", "  plane: pose\n  plane_pose: [3, 0, 0.1, 0, 0, 0]\n", false, 3,
        "joint path: waypoint 0"},
-      {"picks without a part", "path:\n  source: surface\n  picks: [[0, 0, 0], [1, 0, 0]]\n",
-       true, 2, job + ":2:11: path.source surface needs part.mesh"},
+      {"picks without a part", "path:\n  source: surface\n  picks: [[0, 0, 0], [1, 0, 0]]\n", true,
+       2, job + ":2:11: path.source surface needs part.mesh"},
       {"picks off the part",
        "part: {mesh: " + (kExamples / "tumbler" / "tumbler.stl").string() +
            "}\npath:\n  source: surface\n  picks: [[40 mm, 0, 55 mm], [0, 60 mm, 55 mm]]\n",
@@ -221,8 +248,8 @@ TEST(PlanCli, BrokenJobsGiveTheDocumentedExitCodeAndPlace) {
     if (c.whole) {
       write_text(in.path("job.yaml"), c.yaml);
     } else {
-      write_text(in.path("job.yaml"), "path:\n  source: image\n  image: " + horse +
-                                          "\n  max_waypoints: 50\n" + c.yaml);
+      write_text(in.path("job.yaml"),
+                 "path:\n  source: image\n  image: " + horse + "\n  max_waypoints: 50\n" + c.yaml);
     }
     const auto r = run_urcam({"plan", job, "-o", out.path().string(), "--quiet"});
     EXPECT_EQ(r.exit_code, c.exit_code) << c.name << "\n" << describe(r);

@@ -7,3 +7,7 @@ urcam_add_gtest(retime_cli_test SOURCES retime_cli_test.cpp LIBS urcam::core)
 add_dependencies(retime_cli_test urcam)
 target_compile_definitions(retime_cli_test PRIVATE URCAM_CLI_EXE="$<TARGET_FILE:urcam>"
   URCAM_ROBOTS_DATA_DIR="${PROJECT_SOURCE_DIR}/robots/data")
+
+# Jerk-limited retiming through Ipopt (urcam::solvers retime_with_jerk): FD-checked derivatives,
+# the anchor path's jerk at 1 kHz.
+urcam_add_gtest(retime_jerk_test SOURCES retime_jerk_test.cpp LIBS urcam::solvers)

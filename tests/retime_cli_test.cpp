@@ -87,8 +87,8 @@ const char* kPath =
 TEST(RetimeCli, WritesTimes) {
   const fs::path in = write_path(kPath);
   const fs::path out = temp_path("out.csv");
-  const RunResult r = run_urcam({"retime", in.string(), "-o", out.string(), "--vmax", "1",
-                                 "--amax", "2", "--grid", "1000"});
+  const RunResult r = run_urcam(
+      {"retime", in.string(), "-o", out.string(), "--vmax", "1", "--amax", "2", "--grid", "1000"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("wrote "), std::string::npos) << r.out;
   EXPECT_NE(r.out.find(" of the limits at 1 kHz"), std::string::npos) << r.out;
@@ -98,7 +98,8 @@ TEST(RetimeCli, WritesTimes) {
   for (std::size_t k = 1; k < 4; ++k) EXPECT_GT(*t.waypoints[k].t, *t.waypoints[k - 1].t);
   // Joint 1 moves 1.2 rad at <= 1 rad/s, <= 2 rad/s^2: at least 1.2 + 0.5 s.
   EXPECT_GE(*t.waypoints[3].t, 1.7);
-  EXPECT_EQ(*t.waypoints[2].q, (urcam::JointVector() << 0.9, -1.7, 1.4, -1.4, -1.6, 0.4).finished());
+  EXPECT_EQ(*t.waypoints[2].q,
+            (urcam::JointVector() << 0.9, -1.7, 1.4, -1.4, -1.6, 0.4).finished());
   fs::remove(in);
   fs::remove(out);
 }
@@ -106,13 +107,44 @@ TEST(RetimeCli, WritesTimes) {
 TEST(RetimeCli, DefaultsToRobotLimitsAndResamples) {
   const fs::path in = write_path(kPath);
   const fs::path out = temp_path("out.csv");
-  const RunResult r = run_urcam({"retime", in.string(), "-o", out.string(), "--robot", "ur5",
-                                 "--resample", "0.008"});
+  const RunResult r = run_urcam(
+      {"retime", in.string(), "-o", out.string(), "--robot", "ur5", "--resample", "0.008"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const urcam::Trajectory t = urcam::read_trajectory_csv(out);
   ASSERT_GT(t.waypoints.size(), 10U);
   EXPECT_EQ(t.waypoints[0].move, urcam::MoveType::kServoJ);
   EXPECT_NEAR(*t.waypoints[1].t - *t.waypoints[0].t, 0.008, 1e-12);
+  fs::remove(in);
+  fs::remove(out);
+}
+
+TEST(RetimeCli, JerkLimitThroughIpopt) {
+  const fs::path in = write_path(kPath);
+  const fs::path out = temp_path("out.csv");
+  const RunResult r = run_urcam({"retime", in.string(), "-o", out.string(), "--vmax", "1", "--amax",
+                                 "2", "--jmax", "20", "--grid", "300"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find(", jerk "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("Ipopt"), std::string::npos) << r.out;
+  const urcam::Trajectory t = urcam::read_trajectory_csv(out);
+  ASSERT_EQ(t.waypoints.size(), 4U);
+  // Slower than the 1.7 s bound of the jerk-free case.
+  EXPECT_GE(*t.waypoints[3].t, 1.7);
+  fs::remove(in);
+  fs::remove(out);
+}
+
+TEST(RetimeCli, ReportsWhereTheProcessSpeedIsNotHeld) {
+  // 50 mm/s with the UR5's limits: the TCP cannot start or stop at that speed, so at least the
+  // start ramp (from waypoint 1) and the end ramp (to waypoint 4) are reported.
+  const fs::path in = write_path(kPath);
+  const fs::path out = temp_path("out.csv");
+  const RunResult r = run_urcam({"retime", in.string(), "-o", out.string(), "--robot", "ur5",
+                                 "--speed", "50mm", "--grid", "400"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("process speed not held: waypoints 1-"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("-4 (t "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(" mm/s of 50.000 mm/s"), std::string::npos) << r.out;
   fs::remove(in);
   fs::remove(out);
 }
@@ -145,8 +177,13 @@ TEST(RetimeCli, BadInputs) {
       "1,,,,,,,0,0,0,0,0,0\n");
   r = run_urcam({"retime", same.string(), "-o", out.string(), "--vmax", "1"});
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("all 2 waypoints are the same joint configuration"), std::string::npos)
+  EXPECT_NE(r.err.find("in.csv: waypoints 1 and 2 are the same point (joints differ by at most "
+                       "1e-12 rad); a path with repeated points cannot be retimed"),
+            std::string::npos)
       << r.err;
+  r = run_urcam({"retime", in.string(), "-o", out.string(), "--jmax", "-3"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.err, "urcam retime: --jmax: value 1 is -3.000000, expected > 0\n");
   EXPECT_FALSE(fs::exists(out));
   fs::remove(in);
   fs::remove(no_joints);

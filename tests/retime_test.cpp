@@ -11,7 +11,10 @@
 #include <string>
 #include <vector>
 
+#include "test_support.hpp"
+#include "urcam/core/pose.hpp"
 #include "urcam/core/retime.hpp"
+#include "urcam/core/robot_model.hpp"
 
 namespace urcam {
 namespace {
@@ -69,10 +72,10 @@ RetimeOptions anchor_options(std::size_t n) {
   return o;
 }
 
-#define SKIP_WITHOUT_ANCHOR(qs)                                                              \
-  if ((qs).empty()) {                                                                        \
-    GTEST_SKIP() << "shared retime data not found in " << kRetimeDir.string()                \
-                 << " (../shared/data/retime beside the checkout); anchor test skipped";     \
+#define SKIP_WITHOUT_ANCHOR(qs)                                                          \
+  if ((qs).empty()) {                                                                    \
+    GTEST_SKIP() << "shared retime data not found in " << kRetimeDir.string()            \
+                 << " (../shared/data/retime beside the checkout); anchor test skipped"; \
   }
 
 TEST(RetimeAnchor, SplineMatchesReferenceSamples) {
@@ -108,22 +111,22 @@ TEST(RetimeAnchor, DurationAndLimitsAt1kHz) {
     std::size_t n;
     double toppra;
   };
-  for (const Case c : {Case{100, 3.882388}, Case{1000, 3.727240}, Case{2400, 3.715223},
-                       Case{10000, 3.708568}}) {
+  for (const Case c :
+       {Case{100, 3.882388}, Case{1000, 3.727240}, Case{2400, 3.715223}, Case{10000, 3.708568}}) {
     const RetimeResult r = retime(joint_path(qs), anchor_options(c.n));
     ASSERT_TRUE(r.ok()) << r.message;
-    std::printf("N = %5zu: duration %.6f s (TOPP-RA %.6f), passes %d, closed-form v %.9f a %.9f, "
-                "1 kHz v %.9f a %.9f\n",
-                c.n, r.stats.duration, c.toppra, r.stats.tightening_passes,
-                r.stats.max_velocity_ratio, r.stats.max_acceleration_ratio,
-                r.stats.max_velocity_ratio_1khz, r.stats.max_acceleration_ratio_1khz);
+    std::printf(
+        "N = %5zu: duration %.6f s (TOPP-RA %.6f), passes %d, closed-form v %.9f a %.9f, "
+        "1 kHz v %.9f a %.9f\n",
+        c.n, r.stats.duration, c.toppra, r.stats.tightening_passes, r.stats.max_velocity_ratio,
+        r.stats.max_acceleration_ratio, r.stats.max_velocity_ratio_1khz,
+        r.stats.max_acceleration_ratio_1khz);
     EXPECT_LE(r.stats.max_velocity_ratio, 1.0 + 1e-9);
     EXPECT_LE(r.stats.max_acceleration_ratio, 1.0 + 1e-9);
     EXPECT_LE(r.stats.max_velocity_ratio_1khz, 1.0 + 1e-6);
     EXPECT_LE(r.stats.max_acceleration_ratio_1khz, 1.0 + 1e-3);
     // Time-optimal: some limit is reached.
-    EXPECT_GT(std::max(r.stats.max_velocity_ratio_1khz, r.stats.max_acceleration_ratio_1khz),
-              0.99);
+    EXPECT_GT(std::max(r.stats.max_velocity_ratio_1khz, r.stats.max_acceleration_ratio_1khz), 0.99);
     // The target: 3.7152 s at N = 2400 (TOPP-RA 3.715223 s, which exceeds the
     // acceleration limit by 0.23 % between grid points); urcam reaches 3.710945 s.
     if (c.n == 2400) {
@@ -192,7 +195,10 @@ TEST(RetimeAnalytic, SamplesAndWaypointTimes) {
   ASSERT_TRUE(r.ok()) << r.message;
   ASSERT_GE(r.samples.waypoints.size(), 2U);
   EXPECT_EQ(r.samples.waypoints.front().move, MoveType::kServoJ);
-  EXPECT_DOUBLE_EQ(*r.samples.waypoints.back().t, r.stats.duration);
+  // The last row is the first period multiple at or after the end (the stream stays on the
+  // controller's period grid), at the final joints.
+  EXPECT_GE(*r.samples.waypoints.back().t, r.stats.duration);
+  EXPECT_LT(*r.samples.waypoints.back().t, r.stats.duration + 0.002);
   EXPECT_NEAR((*r.samples.waypoints.back().q)[0], 2.3, 1e-12);
   // Symmetric move: the middle waypoint is reached at half time.
   EXPECT_NEAR(*r.trajectory.waypoints[1].t, 0.5 * r.stats.duration, 1e-5);
@@ -240,6 +246,153 @@ TEST(RetimeTcpSpeed, RotatingArmAnalytic) {
   EXPECT_LT(r.stats.max_velocity_ratio_1khz, 0.5 + 1e-6);
 }
 
+/// A UR5 (nominal DH, flange TCP) and the joint path of a straight line with a 90 degree corner,
+/// tool pointing down: 100 mm along +x, then 100 mm along +y, a waypoint every mm (201 in all).
+/// Each waypoint's IK solution is the one nearest the previous waypoint's.
+struct CornerCase {
+  RobotModel model;
+  Trajectory path;
+  std::vector<Vector3> p_BT;  // the waypoints' flange positions
+};
+
+CornerCase corner_case() {
+  RobotDescription d;
+  d.name = "ur5-dh";
+  d.chain = test::chain_from_dh(test::kUr5);
+  CornerCase c{RobotModel(d), {}, {}};
+  Matrix3 R_down = Eigen::AngleAxisd(std::numbers::pi, Vector3::UnitX()).toRotationMatrix();
+  JointVector prev;
+  prev << 0.0, -1.9, 1.9, -1.57, -1.57, 0.0;
+  for (int k = 0; k <= 200; ++k) {
+    const Vector3 p = k <= 100 ? Vector3(0.35 + 0.001 * k, -0.05, 0.25)
+                               : Vector3(0.45, -0.05 + 0.001 * (k - 100), 0.25);
+    Isometry3 X = Isometry3::Identity();
+    X.linear() = R_down;
+    X.translation() = p;
+    const IkSolutions ik = c.model.inverse(X);
+    EXPECT_TRUE(ik.ok()) << "waypoint " << k;
+    JointVector best = prev;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (int m = 0; m < ik.count; ++m) {
+      JointVector q = ik.q[static_cast<std::size_t>(m)];
+      for (int j = 0; j < kNumJoints; ++j) q[j] = prev[j] + test::wrap_angle(q[j] - prev[j]);
+      const double dist = (q - prev).norm();
+      if (dist < best_d) {
+        best_d = dist;
+        best = q;
+      }
+    }
+    prev = best;
+    Waypoint w;
+    w.move = MoveType::kMoveJ;
+    w.q = best;
+    w.process = true;
+    c.path.waypoints.push_back(w);
+    c.p_BT.push_back(p);
+  }
+  return c;
+}
+
+TEST(RetimeProcessSpeed, CornerHoldsSpeedExceptNearTheCorner) {
+  // 50 mm/s along the line; acceleration limits low enough (2 rad/s^2) that the corner, which the
+  // joint spline rounds within about a millimetre, forces a slow-down there.
+  const CornerCase c = corner_case();
+  ASSERT_FALSE(HasFailure());
+  // The IK reproduces the line (FK independent of the retimer).
+  for (std::size_t k = 0; k < c.p_BT.size(); ++k) {
+    ASSERT_LT((c.model.forward(*c.path.waypoints[k].q).translation() - c.p_BT[k]).norm(), 1e-9);
+  }
+  constexpr double kV = 0.05;
+  RetimeOptions o;
+  o.max_velocity = c.model.limits().velocity;
+  o.max_acceleration = JointVector::Constant(2.0);
+  // 40 grid intervals per waypoint: b is linear in s between grid points, so where the clamped
+  // spline's end wiggle makes |p'(s)| vary inside a piece (the first and last few pieces) the cap
+  // is held to ~(ds / piece)^2 of that wiggle; at 20 intervals per piece that is ~1e-6.
+  o.grid_intervals = 8000;
+  o.max_tcp_speed = kV;
+  o.robot = &c.model;
+  o.sample_period = 1e-4;
+  const RetimeResult r = retime(c.path, o);
+  ASSERT_TRUE(r.ok()) << r.message;
+  // Path length 0.2 m at 50 mm/s is 4 s; the rest ends and the corner cost a little more.
+  EXPECT_GT(r.stats.duration, 4.0);
+  EXPECT_LT(r.stats.duration, 4.5);
+  EXPECT_LE(r.stats.max_velocity_ratio_1khz, 1.0 + 1e-6);
+  EXPECT_LE(r.stats.max_acceleration_ratio_1khz, 1.0 + 1e-3);
+  EXPECT_LE(r.stats.max_tcp_speed_ratio_1khz, 1.0 + 1e-6);
+  // Reported: the start ramp, the corner, the end ramp — each a few waypoints wide.
+  ASSERT_EQ(r.speed_shortfalls.size(), 3U);
+  const SpeedShortfall& start = r.speed_shortfalls[0];
+  const SpeedShortfall& corner = r.speed_shortfalls[1];
+  const SpeedShortfall& end = r.speed_shortfalls[2];
+  std::printf(
+      "shortfalls: start 0-%zu, corner %zu-%zu (min %.6f m/s, t %.4f-%.4f s), end %zu-%zu\n",
+      start.last_waypoint, corner.first_waypoint, corner.last_waypoint, corner.min_speed,
+      corner.start_time, corner.end_time, end.first_waypoint, end.last_waypoint);
+  EXPECT_EQ(start.first_waypoint, 0U);
+  EXPECT_LT(start.last_waypoint, 20U);
+  EXPECT_LE(corner.first_waypoint, 100U);
+  EXPECT_GE(corner.last_waypoint, 100U);
+  EXPECT_GT(corner.first_waypoint, 80U);
+  EXPECT_LT(corner.last_waypoint, 120U);
+  EXPECT_LT(corner.min_speed, 0.99 * kV);
+  EXPECT_GT(end.first_waypoint, 180U);
+  EXPECT_EQ(end.last_waypoint, 200U);
+
+  // Independent check on servoj rows every 0.1 ms (denser than the 1 kHz the retimer checks
+  // itself, so that central differences resolve 1e-6): the TCP speed from FK positions is
+  // 50 mm/s outside the reported windows, and never above it; the joint
+  // accelerations from second differences stay within the limit.
+  const auto& rows = r.samples.waypoints;
+  ASSERT_GT(rows.size(), 40000U);
+  std::vector<Vector3> p(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) p[k] = c.model.forward(*rows[k].q).translation();
+  double worst_held = 0.0;
+  double worst_over = 0.0;
+  double worst_acc = 0.0;
+  std::size_t held = 0;
+  for (std::size_t k = 1; k + 2 < rows.size(); ++k) {
+    const double t = *rows[k].t;
+    const double speed = (p[k + 1] - p[k - 1]).norm() / (*rows[k + 1].t - *rows[k - 1].t);
+    worst_over = std::max(worst_over, speed / kV - 1.0);
+    const JointVector acc = (*rows[k + 1].q - 2.0 * *rows[k].q + *rows[k - 1].q) / (1e-4 * 1e-4);
+    worst_acc = std::max(worst_acc, (acc.cwiseAbs().array() / 2.0).maxCoeff());
+    bool inside = false;
+    for (const SpeedShortfall& f : r.speed_shortfalls) {
+      inside = inside || (t >= f.start_time - 1e-3 && t <= f.end_time + 1e-3);
+    }
+    if (inside) continue;
+    ++held;
+    worst_held = std::max(worst_held, std::abs(speed / kV - 1.0));
+  }
+  std::printf("10 kHz FD: held at %zu samples, worst |v/V - 1| %.3g, worst over %.3g, acc %.6f\n",
+              held, worst_held, worst_over, worst_acc);
+  EXPECT_GT(held, 30000U);
+  // The retimer's own 1 kHz samples hold it to process_speed_tolerance (1e-6) outside the
+  // windows; between them, next to a limited stretch, the grid's constant-sddot intervals leave
+  // dips of a few 1e-6 (3.5e-6 measured here): asserted at 1e-5, far inside the 1 %.
+  EXPECT_LT(worst_held, 1e-5);
+  EXPECT_LT(worst_over, 1e-6);
+  EXPECT_LT(worst_acc, 1.0 + 1e-3);
+}
+
+TEST(RetimeProcessSpeed, OnlyProcessSegmentsAreReported) {
+  // The same corner with the process off on the first half: no start-ramp report there.
+  CornerCase c = corner_case();
+  ASSERT_FALSE(HasFailure());
+  for (std::size_t k = 0; k <= 60; ++k) c.path.waypoints[k].process = false;
+  RetimeOptions o;
+  o.max_acceleration = JointVector::Constant(2.0);
+  o.max_tcp_speed = 0.05;
+  o.robot = &c.model;
+  const RetimeResult r = retime(c.path, o);
+  ASSERT_TRUE(r.ok()) << r.message;
+  ASSERT_EQ(r.speed_shortfalls.size(), 2U);
+  EXPECT_GE(r.speed_shortfalls[0].first_waypoint, 60U);
+  EXPECT_LE(r.speed_shortfalls[0].first_waypoint, 100U);
+}
+
 TEST(RetimeBadInput, Limits) {
   const Trajectory path = single_joint(1.0);
   RetimeOptions o;
@@ -280,21 +433,22 @@ TEST(RetimeBadInput, Path) {
   p.waypoints[2].q.reset();
   r = retime(p);
   EXPECT_EQ(r.message, "waypoint 3: has no joints");
-  r = retime(single_joint(0.0, 4));
-  EXPECT_EQ(r.message, "path: all 4 waypoints are the same joint configuration; nothing to time");
 }
 
-TEST(RetimeBadInput, RepeatedPointsAreMerged) {
-  // Waypoints 2 and 3 coincide: one point of the path, reached at one time.
+TEST(RetimeBadInput, RepeatedPointsAreAnError) {
+  // Waypoints 2 and 3 (1-based) coincide: no path length between them, so no time law.
   std::vector<JointVector> qs(4, JointVector::Constant(0.1));
   qs[1][0] = 0.5;
   qs[2][0] = 0.5;
   qs[3][0] = 1.0;
-  const RetimeResult r = retime(joint_path(qs));
-  ASSERT_TRUE(r.ok()) << r.message;
-  EXPECT_EQ(r.stats.duplicates, 1U);
-  EXPECT_EQ(*r.trajectory.waypoints[1].t, *r.trajectory.waypoints[2].t);
-  EXPECT_GT(*r.trajectory.waypoints[3].t, *r.trajectory.waypoints[2].t);
+  RetimeResult r = retime(joint_path(qs));
+  EXPECT_EQ(r.status, RetimeStatus::kInvalidInput);
+  EXPECT_EQ(r.message,
+            "waypoints 2 and 3 are the same point (joints differ by at most 1e-12 rad); a path "
+            "with repeated points cannot be retimed: remove the repeat");
+  r = retime(single_joint(0.0, 4));
+  EXPECT_EQ(r.status, RetimeStatus::kInvalidInput);
+  EXPECT_NE(r.message.find("waypoints 1 and 2 are the same point"), std::string::npos) << r.message;
 }
 
 TEST(RetimeBadInput, StartSpeedTooHigh) {

@@ -2,9 +2,11 @@
 // the written joints reproduces the written poses, free-Z, the report, exit codes and messages.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -73,8 +75,13 @@ TEST(SolveCli, FillsJointsThatReproduceThePoses) {
   }
   EXPECT_LE(round_trip_error(t), 1e-9);
   const auto j = nlohmann::json::parse(urcam::test::read_text(report));
-  EXPECT_EQ(j["status"], "ok");
-  EXPECT_EQ(j["message"], "ok");
+  EXPECT_EQ(j["status"], "solved");
+  EXPECT_EQ(j["message"], "solved");
+  EXPECT_TRUE(j["time_s"]["stage1"].is_number());
+  EXPECT_TRUE(j["time_s"]["stage2"].is_number());
+  EXPECT_GE(j["iterations"].get<int>(), 0);
+  ASSERT_EQ(j["margins"]["pos_err"].size(), 60u);
+  for (const auto& v : j["margins"]["pos_err"]) EXPECT_LE(v.get<double>(), 1e-9);
   EXPECT_TRUE(j["failed_index"].is_null());
   ASSERT_EQ(j["candidate_counts"].size(), 60u);
   ASSERT_EQ(j["free_z"].size(), 60u);
@@ -110,7 +117,7 @@ TEST(SolveCli, FreeZWritesTheRotatedPoseSolved) {
   EXPECT_NE(fixed.err.find("no transition from waypoint"), std::string::npos) << fixed.err;
   EXPECT_FALSE(std::filesystem::exists(out));
   const auto jf = nlohmann::json::parse(urcam::test::read_text(report));
-  EXPECT_EQ(jf["status"], "no continuous path");
+  EXPECT_EQ(jf["status"], "infeasible waypoint");
   EXPECT_TRUE(jf["failed_index"].is_number());
 
   const auto free = run_urcam({"solve", in.string(), "-o", out.string(), "--robot", "ur5",
@@ -182,12 +189,210 @@ TEST(SolveCli, BadInputExitsTwo) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
-TEST(SolveCli, HelpSaysStageTwoIsNotThereYet) {
+TEST(SolveCli, HelpDescribesBothStages) {
   const auto r = run_urcam({"solve", "--help"});
   ASSERT_EQ(r.exit_code, 0) << describe(r);
-  EXPECT_NE(r.out.find("Stage 2, the Ipopt NLP"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("is not there yet"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("--free-z"), std::string::npos);
+  EXPECT_NE(r.out.find("stage 2, one nonlinear"), std::string::npos) << r.out;
+  for (const char* flag : {"--free-z", "--position-tol", "--tilt-tol", "--solver", "--hessian",
+                           "--max-iter", "--allow-partial", "--report"}) {
+    EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
+  }
+}
+
+/// A straight line in front of the UR5, tool down, as a Table 2 CSV.
+urcam::Trajectory line_csv(int n) {
+  urcam::Trajectory t;
+  for (int k = 0; k < n; ++k) {
+    Isometry3 X = Isometry3::Identity();
+    X.linear() = Eigen::AngleAxisd(kPi, urcam::Vector3::UnitX()).toRotationMatrix();
+    X.translation() = urcam::Vector3(0.3 - 0.3 * k / (n - 1), -0.4 - 0.1 * k / (n - 1), 0.2);
+    urcam::Waypoint w;
+    w.pose_BT = urcam::pose_to_vector(X);
+    t.waypoints.push_back(w);
+  }
+  return t;
+}
+
+TEST(SolveCli, TolerancesDiagnosticsColumnsAndReport) {
+  TempFiles files;
+  const urcam::Trajectory path = line_csv(40);
+  const auto in = files.make("line.csv", urcam::format_trajectory_csv(path));
+  const auto out = files.name("traj.csv");
+  const auto report = files.name("r.json");
+  const auto r = run_urcam({"solve", in.string(), "-o", out.string(), "--robot", "ur5", "--tcp",
+                            "0,0,100mm,0,0,0", "--position-tol", "0.1mm", "--tilt-tol", "1deg",
+                            "--report", report.string()});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.out.find("ipopt"), std::string::npos) << r.out;
+  const urcam::Trajectory t = urcam::read_trajectory_csv(out);
+  ASSERT_EQ(t.waypoints.size(), 40u);
+  for (const char* c : {"pos_err", "tilt", "z_rot", "sin_q5", "sin_q3", "shoulder_dist",
+                        "limit_margin", "manipulability", "speed_ratio"}) {
+    EXPECT_NE(std::find(t.extra_columns.begin(), t.extra_columns.end(), c), t.extra_columns.end())
+        << c;
+  }
+  Isometry3 X_FT = Isometry3::Identity();
+  X_FT.translation() = urcam::Vector3(0, 0, 0.1);
+  const auto pos_col = static_cast<std::size_t>(
+      std::find(t.extra_columns.begin(), t.extra_columns.end(), "pos_err") -
+      t.extra_columns.begin());
+  for (std::size_t k = 0; k < t.waypoints.size(); ++k) {
+    // Independent check against the input target: within the tolerances.
+    const Isometry3 X = ur5().forward(*t.waypoints[k].q) * X_FT;
+    const Isometry3 target = path.waypoints[k].X_BT();
+    const double dp = (X.translation() - target.translation()).norm();
+    EXPECT_LE(dp, 1e-4 + 1e-7) << k;
+    EXPECT_NEAR(t.waypoints[k].extra[pos_col], dp, 1e-9) << k;
+    const double tilt = std::acos(std::min(1.0, X.linear().col(2).dot(target.linear().col(2))));
+    EXPECT_LE(tilt, kPi / 180.0 + 1e-6) << k;
+    // The written pose is the pose reached.
+    EXPECT_LE((X.translation() - t.waypoints[k].X_BT().translation()).norm(), 1e-9);
+  }
+  const auto j = nlohmann::json::parse(urcam::test::read_text(report));
+  EXPECT_EQ(j["status"], "solved");
+  EXPECT_EQ(j["solver"], "ipopt");
+  EXPECT_EQ(j["hessian"], "exact");
+  EXPECT_GT(j["iterations"].get<int>(), 0);
+  EXPECT_GT(j["problem"]["variables"].get<int>(), 0);
+  ASSERT_EQ(j["margins"]["tilt"].size(), 40u);
+  ASSERT_EQ(j["margins"]["limit_margin"].size(), 40u);
+}
+
+TEST(SolveCli, OutputIsDeterministic) {
+  TempFiles files;
+  const auto in = files.make("line.csv", urcam::format_trajectory_csv(line_csv(30)));
+  const auto a = files.name("a.csv");
+  const auto b = files.name("b.csv");
+  for (const auto& out : {a, b}) {
+    const auto r = run_urcam({"solve", in.string(), "-o", out.string(), "--robot", "ur5",
+                              "--position-tol", "0.2mm", "--tilt-tol", "2deg"});
+    ASSERT_EQ(r.exit_code, 0) << describe(r);
+  }
+  const std::string ta = urcam::test::read_text(a);
+  EXPECT_FALSE(ta.empty());
+  EXPECT_EQ(ta, urcam::test::read_text(b));
+}
+
+TEST(SolveCli, SecondBackEndAndLimitedMemoryHessian) {
+  TempFiles files;
+  const auto in = files.make("line.csv", urcam::format_trajectory_csv(line_csv(10)));
+  const auto out = files.name("traj.csv");
+  const std::vector<std::vector<std::string>> variants = {
+      {"--solver", "nlopt-slsqp", "--max-iter", "2000"},
+      {"--hessian", "lbfgs", "--max-iter", "1000"},
+      {"--solver", "none"}};
+  for (const auto& extra : variants) {
+    std::vector<std::string> args = {"solve", in.string(),      "-o",    out.string(), "--robot",
+                                     "ur5",   "--position-tol", "0.5mm", "--tilt-tol", "1deg"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = run_urcam(args);
+    ASSERT_EQ(r.exit_code, 0) << describe(r);
+    const urcam::Trajectory t = urcam::read_trajectory_csv(out);
+    ASSERT_EQ(t.waypoints.size(), 10u);
+    const urcam::Trajectory given = urcam::read_trajectory_csv(in);
+    for (std::size_t k = 0; k < t.waypoints.size(); ++k) {
+      const Isometry3 X = ur5().forward(*t.waypoints[k].q);
+      EXPECT_LE((X.translation() - given.waypoints[k].X_BT().translation()).norm(), 5e-4 + 1e-7);
+    }
+  }
+}
+
+TEST(SolveCli, AllowPartialWritesTheFeasiblePrefixAndSaysSo) {
+  TempFiles files;
+  urcam::Trajectory path = pose_path(20);
+  (*path.waypoints[7].pose_BT)[0] = 1.5;
+  const auto in = files.make("far.csv", urcam::format_trajectory_csv(path));
+  const auto out = files.name("traj.csv");
+  const auto report = files.name("r.json");
+  const auto r = run_urcam({"solve", in.string(), "-o", out.string(), "--robot", "ur5",
+                            "--allow-partial", "--report", report.string()});
+  EXPECT_EQ(r.exit_code, 3) << describe(r);
+  EXPECT_NE(r.err.find("waypoint 7: no IK solution"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--allow-partial: wrote the feasible prefix, waypoints 0..6 of 20"),
+            std::string::npos)
+      << r.err;
+  const urcam::Trajectory t = urcam::read_trajectory_csv(out);
+  ASSERT_EQ(t.waypoints.size(), 7u);
+  EXPECT_LE(round_trip_error(t), 1e-9);
+  const auto j = nlohmann::json::parse(urcam::test::read_text(report));
+  EXPECT_EQ(j["partial"], true);
+  EXPECT_EQ(j["written_waypoints"], 7);
+  EXPECT_EQ(j["failed_index"], 7);
+}
+
+TEST(SolveCli, BadStageTwoFlagsExitTwo) {
+  TempFiles files;
+  const auto in = files.make("path.csv", urcam::format_trajectory_csv(pose_path(5)));
+  const auto out = files.name("traj.csv");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--solver", "snopt"},
+       "--solver: expected ipopt, nlopt-slsqp, nlopt-auglag or none, got 'snopt'"},
+      {{"--hessian", "bfgs"}, "--hessian: expected exact or lbfgs, got 'bfgs'"},
+      {{"--position-tol", "-1mm"}, "--position-tol: expected a length >= 0, got '-1mm'"},
+      {{"--tilt-tol", "95deg"}, "--tilt-tol: expected an angle in [0, 90deg), got '95deg'"},
+      {{"--max-iter", "0"}, "--max-iter: expected an integer >= 1, got '0'"},
+  };
+  for (const auto& [extra, message] : cases) {
+    std::vector<std::string> args = {"solve", in.string(), "-o", out.string(), "--robot", "ur5"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = run_urcam(args);
+    EXPECT_EQ(r.exit_code, 2) << describe(r);
+    EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+}  // namespace
+
+namespace {
+
+/// A straight line 100 mm long, the tool pointing straight down, its TCP `height` above Base z 0.
+urcam::Trajectory line_above_table(double height) {
+  urcam::Trajectory t;
+  for (int k = 0; k <= 20; ++k) {
+    urcam::Waypoint w;
+    w.pose_BT = (urcam::Vector6() << 0.3 + 0.005 * k, -0.3, height, kPi, 0.0, 0.0).finished();
+    t.waypoints.push_back(w);
+  }
+  return t;
+}
+
+TEST(SolveCli, CollisionFlagsKeepTheToolClearOfTheTable) {
+  TempFiles files;
+  const std::vector<std::string> cell = {"--robot",
+                                         "ur5",
+                                         "--tcp",
+                                         "0,0,100mm,0,0,0",
+                                         "--tool",
+                                         "cylinder:10mm,100mm",
+                                         "--table",
+                                         "0",
+                                         "--margin",
+                                         "5mm",
+                                         "--no-self-collision"};
+  // 20 mm above the table: clear. Without the arm's own pairs (its upper arm passes 12 mm from
+  // the base here) the closest pair is the tool's end (at the TCP) and the table, so the
+  // clearance column is height - margin = 15 mm (exact for a cylinder over a plane).
+  const auto in = files.make("high.csv", urcam::format_trajectory_csv(line_above_table(0.02)));
+  const auto out = files.name("high_traj.csv");
+  std::vector<std::string> args = {"solve", in.string(), "-o", out.string()};
+  args.insert(args.end(), cell.begin(), cell.end());
+  const auto r = run_urcam(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  const urcam::Trajectory t = urcam::read_trajectory_csv(out);
+  const auto it = std::find(t.extra_columns.begin(), t.extra_columns.end(), "clearance");
+  ASSERT_NE(it, t.extra_columns.end());
+  const auto c = static_cast<std::size_t>(it - t.extra_columns.begin());
+  for (const urcam::Waypoint& w : t.waypoints) EXPECT_NEAR(w.extra[c], 0.015, 1e-6);
+
+  // 3 mm above the table: inside the 5 mm margin at every waypoint, so no candidate is clear.
+  const auto low = files.make("low.csv", urcam::format_trajectory_csv(line_above_table(0.003)));
+  args = {"solve", low.string(), "-o", files.name("low_traj.csv").string()};
+  args.insert(args.end(), cell.begin(), cell.end());
+  const auto bad = run_urcam(args);
+  EXPECT_EQ(bad.exit_code, 3) << describe(bad);
+  EXPECT_NE(bad.err.find("waypoint 0"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("table"), std::string::npos) << bad.err;
 }
 
 }  // namespace

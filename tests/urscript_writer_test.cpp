@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "urcam/core/pose.hpp"
+#include "urcam/core/retime.hpp"
 #include "urcam/core/trajectory.hpp"
 #include "urcam/core/urscript_check.hpp"
 #include "urcam/core/urscript_writer.hpp"
@@ -495,8 +496,9 @@ TEST(UrScriptWriter, ProgramLayoutRelativeFrameFollowsThePaper) {
   expect_checker_accepts(result, figure23(), "program relative");
   const std::string& s = result.script;
   const auto at = [&](const std::string& needle) { return s.find(needle); };
-  ASSERT_NE(at("    p0 = p[0.00000000, -0.30000000, 0.50000000, 0.00000000, 3.14000000, 0.00000000]\n"),
-            std::string::npos);
+  ASSERT_NE(
+      at("    p0 = p[0.00000000, -0.30000000, 0.50000000, 0.00000000, 3.14000000, 0.00000000]\n"),
+      std::string::npos);
   EXPECT_LT(at("p0 = p["), at("first_trajectory_pose = pose_inv(p0)"));
   EXPECT_LT(at("first_trajectory_pose = pose_inv(p0)"),
             at("starting_pose_tcp = get_actual_tcp_pose()"));
@@ -1100,6 +1102,94 @@ TEST(UrScriptWriter, TimesBecomeMoveDurations) {
   EXPECT_NE(p.script.find("movep(targets[i], a=params[i][0], v=params[i][1], r=params[i][2])"),
             std::string::npos);
   EXPECT_EQ(replay_program(p.script).moves[2].r, 0.0);
+}
+
+/// A 5-waypoint movej path retimed by urcam::retime (1 rad/s, 2 rad/s^2).
+RetimeResult retimed_joint_path(double sample_period) {
+  Trajectory path;
+  for (int k = 0; k < 5; ++k) {
+    Waypoint w;
+    w.move = MoveType::kMoveJ;
+    JointVector q;
+    q << 0.2 * k, -1.57 + 0.05 * k, 1.57 - 0.04 * k, -1.57, -1.57, 0.1 * k;
+    w.q = q;
+    path.waypoints.push_back(w);
+  }
+  RetimeOptions o;
+  o.max_velocity = JointVector::Constant(1.0);
+  o.max_acceleration = JointVector::Constant(2.0);
+  o.grid_intervals = 1000;
+  o.sample_period = sample_period;
+  return retime(path, o);
+}
+
+TEST(UrScriptWriter, RetimedSegmentTimesReachTheScriptAndAreChecked) {
+  const RetimeResult r = retimed_joint_path(0.0);
+  ASSERT_TRUE(r.ok()) << r.message;
+  UrScriptOptions options;
+  options.blend = BlendMode::kNone;
+  options.joint_speed = 0.5;  // the untimed move to the start, within the 1 rad/s limit
+  options.joint_acceleration = 1.0;
+  const UrScriptResult script = generate_urscript(r.trajectory, options);
+  ASSERT_TRUE(script.ok()) << script.message;
+  // Every movej after the first carries its segment time t_k - t_k-1 (6 decimals).
+  const Replay rp = replay_program(script.script);
+  ASSERT_EQ(rp.moves.size(), 5u);
+  for (std::size_t k = 1; k < 5; ++k) {
+    const double dt = *r.trajectory.waypoints[k].t - *r.trajectory.waypoints[k - 1].t;
+    EXPECT_NEAR(rp.moves[k].t, dt, 5e-7) << k;
+  }
+  // `urcam check --against` matches the times ...
+  ScriptCheckOptions check;
+  check.against = &r.trajectory;
+  check.joint_limits = JointLimits{};
+  check.joint_limits->velocity = JointVector::Constant(1.0);
+  check.joint_limits->acceleration = JointVector::Constant(2.0);
+  ScriptCheckResult c = check_urscript(script.script, check);
+  std::string findings;
+  for (const ScriptFinding& f : c.findings) findings += f.code + " " + f.message + "\n";
+  EXPECT_TRUE(c.ok()) << findings;
+  EXPECT_TRUE(c.against.matched) << findings;
+  // ... and finds a trajectory whose segment time differs from the script's.
+  Trajectory changed = r.trajectory;
+  for (std::size_t k = 3; k < 5; ++k) *changed.waypoints[k].t += 0.01;
+  check.against = &changed;
+  c = check_urscript(script.script, check);
+  EXPECT_FALSE(c.against.matched);
+  bool found = false;
+  for (const ScriptFinding& f : c.findings) {
+    found = found ||
+            (f.code == "against" && f.message.find("time t = ") != std::string::npos &&
+             f.message.find("differs from the segment time of waypoint 4") != std::string::npos);
+  }
+  EXPECT_TRUE(found);
+}
+
+TEST(UrScriptWriter, RetimedServoStreamHoldsTheLimitsInTheChecker) {
+  // The retimed trajectory resampled at the CB3 period (8 ms) as a servoj stream: the checker's
+  // stream acceleration test (velocity changes between segments) passes within the limits the
+  // retimer used, and fails under limits 20 % lower.
+  const RetimeResult r = retimed_joint_path(0.008);
+  ASSERT_TRUE(r.ok()) << r.message;
+  UrScriptOptions options;
+  options.servo_period = 0.008;
+  options.joint_speed = 0.5;
+  options.joint_acceleration = 1.0;
+  const UrScriptResult script = generate_urscript(r.samples, options);
+  ASSERT_TRUE(script.ok()) << script.message;
+  ScriptCheckOptions check;
+  check.against = &r.samples;
+  check.joint_limits = JointLimits{};
+  check.joint_limits->velocity = JointVector::Constant(1.0);
+  check.joint_limits->acceleration = JointVector::Constant(2.0);
+  ScriptCheckResult c = check_urscript(script.script, check);
+  std::string findings;
+  for (const ScriptFinding& f : c.findings) findings += f.code + " " + f.message + "\n";
+  EXPECT_TRUE(c.ok()) << findings;
+  EXPECT_TRUE(c.against.matched) << findings;
+  check.joint_limits->acceleration = JointVector::Constant(1.6);
+  c = check_urscript(script.script, check);
+  EXPECT_FALSE(c.ok());
 }
 
 TEST(UrScriptWriter, RelativeLoopsOnOpenPathsStopAtTheRestart) {

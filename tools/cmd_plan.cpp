@@ -15,10 +15,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_collision.hpp"
 #include "cli_parse.hpp"
 #include "cli_robot.hpp"
 #include "urcam/core/file_io.hpp"
 #include "urcam/core/job_file.hpp"
+#include "urcam/core/mesh.hpp"
+#include "urcam/core/pose.hpp"
+#include "urcam/solvers/collision.hpp"
 #include "urcam/solvers/plan.hpp"
 
 #ifndef URCAM_VERSION
@@ -90,6 +94,46 @@ std::vector<std::string> overrides(const PlanArgs& a) {
   return o;
 }
 
+/// The cell of a job with tool.geometry: the robot's links, the tool (TCP from tool.tcp) and the
+/// part; null without tool.geometry. Throws UsageError naming the job key.
+std::shared_ptr<const solvers::CollisionScene> job_scene(const JobConfig& job,
+                                                         const RobotModel& robot) {
+  if (job.tool.geometry.empty()) return nullptr;
+  solvers::CollisionSceneSpec spec;
+  std::string geometry = job.tool.geometry;
+  // A tool mesh is relative to the job file, like every path in it.
+  if (geometry.starts_with("mesh:") && !fs::path(geometry.substr(5)).is_absolute()) {
+    geometry = "mesh:" + (job.file.parent_path() / geometry.substr(5)).string();
+  }
+  try {
+    spec.tool.shapes.push_back(parse_tool_spec(geometry, "mm"));
+  } catch (const UsageError& e) {
+    std::string why = e.what();
+    if (why.starts_with("--tool: ")) why.erase(0, 8);
+    throw UsageError(job.where("tool.geometry") + "tool.geometry: " + why);
+  }
+  spec.tool.X_TC = pose_from_vector(job.tool.tcp);
+  spec.tool.tip_allowance = job.tool.tip_allowance;
+  spec.margin = job.planner.collision_margin;
+  if (!job.part.mesh.empty()) {
+    MeshLoadOptions lo;
+    lo.units = job.part.units == "cm"   ? LengthUnit::kCentimetre
+               : job.part.units == "m"  ? LengthUnit::kMetre
+               : job.part.units == "in" ? LengthUnit::kInch
+                                        : LengthUnit::kMillimetre;
+    lo.up = job.part.up == "y" ? UpAxis::kY : UpAxis::kZ;
+    MeshLoadResult mesh = load_stl(job.part.mesh, lo);
+    if (!mesh.ok()) throw UsageError(job.where("part.mesh") + "part.mesh: " + mesh.message);
+    spec.part = std::make_shared<const TriangleMesh>(std::move(mesh.mesh));
+    spec.X_BP = pose_from_vector(job.part.pose);
+  }
+  try {
+    return solvers::CollisionScene::build(robot, spec);
+  } catch (const solvers::CollisionSceneError& e) {
+    throw UsageError(job.where("tool.geometry") + e.what());
+  }
+}
+
 int fail(std::ostream& err, const std::string& message, int code) {
   err << "urcam plan: " << message << '\n';
   return code;
@@ -100,8 +144,8 @@ int run_plan(const PlanArgs& a, std::ostream& out) {
     out << job_file_reference_markdown();
     return kExitOk;
   }
-  if (a.job.empty()) return fail(std::cerr, "expected a job file (urcam plan JOB.yaml -o OUTDIR)",
-                                 kPlanExitUsage);
+  if (a.job.empty())
+    return fail(std::cerr, "expected a job file (urcam plan JOB.yaml -o OUTDIR)", kPlanExitUsage);
   JobConfig job;
   try {
     job = load_job_file(a.job, overrides(a));
@@ -119,8 +163,9 @@ int run_plan(const PlanArgs& a, std::ostream& out) {
   std::error_code ec;
   fs::create_directories(outdir, ec);
   if (!fs::is_directory(outdir)) {
-    return fail(std::cerr, "-o: cannot create the output folder '" + a.outdir + "'" +
-                               (ec ? ": " + ec.message() : std::string()),
+    return fail(std::cerr,
+                "-o: cannot create the output folder '" + a.outdir + "'" +
+                    (ec ? ": " + ec.message() : std::string()),
                 kPlanExitBadInput);
   }
   if (access(outdir.c_str(), W_OK) != 0) {
@@ -139,11 +184,19 @@ int run_plan(const PlanArgs& a, std::ostream& out) {
     return fail(std::cerr, job.where("robot.model") + "robot.model: " + why, kPlanExitBadInput);
   }
 
+  std::shared_ptr<const solvers::CollisionScene> scene;
+  try {
+    scene = job_scene(job, *loaded);
+  } catch (const UsageError& e) {
+    return fail(std::cerr, e.what(), kPlanExitBadInput);
+  }
+
   ProgressLine progress(!a.quiet && !a.json);
   PlanRequest request;
   request.job = &job;
   request.robot = &*loaded;
   request.version = std::string("urcam ") + URCAM_VERSION;
+  request.scene = scene;
   request.progress = [&progress](std::string_view stage, double f) { progress.update(stage, f); };
   PlanReportOptions report;
   report.timings = a.timings;
@@ -179,8 +232,8 @@ int run_plan(const PlanArgs& a, std::ostream& out) {
   switch (r.status) {
     case PlanStatus::kPlanned:
       if (!a.json && !a.quiet) {
-        out << "planned " << a.job << " -> " << a.outdir << ": " << r.waypoints
-            << " waypoints, " << format_fixed(r.process_length, 3) << " m with the process on";
+        out << "planned " << a.job << " -> " << a.outdir << ": " << r.waypoints << " waypoints, "
+            << format_fixed(r.process_length, 3) << " m with the process on";
         if (r.duration > 0.0) out << ", " << format_fixed(r.duration, 3) << " s of motion";
         out << " (" << format_fixed(seconds, 2) << " s to plan); program.script checked\n";
       }

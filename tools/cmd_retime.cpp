@@ -6,6 +6,7 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cli_parse.hpp"
@@ -13,6 +14,7 @@
 #include "urcam/core/file_io.hpp"
 #include "urcam/core/retime.hpp"
 #include "urcam/core/trajectory_csv.hpp"
+#include "urcam/solvers/retime_jerk.hpp"
 
 namespace urcam::cli {
 namespace {
@@ -24,6 +26,7 @@ struct RetimeArgs {
   std::string output;
   std::optional<std::string> vmax;
   std::optional<std::string> amax;
+  std::optional<std::string> jmax;
   std::string grid = "2400";
   RobotFlags robot;
   std::optional<std::string> speed;
@@ -88,6 +91,7 @@ int run_retime(const RetimeArgs& args, std::ostream& out) {
   o.max_velocity = args.vmax ? parse_limits("--vmax", *args.vmax) : model->limits().velocity;
   o.max_acceleration =
       args.amax ? parse_limits("--amax", *args.amax) : model->limits().acceleration;
+  if (args.jmax) o.max_jerk = parse_limits("--jmax", *args.jmax);
   if (args.speed) {
     const double v = parse_scalar("--speed", *args.speed, Quantity::kLength);
     if (!(v > 0.0)) throw UsageError("--speed: expected a TCP speed > 0 m/s, got " + *args.speed);
@@ -108,7 +112,10 @@ int run_retime(const RetimeArgs& args, std::ostream& out) {
                        " has no joints (columns 7-12); retime needs a joint path");
     }
   }
-  const RetimeResult r = retime(path, o);
+  // Jerk limits go through Ipopt (urcam::solvers), warm started from the reachability pass.
+  solvers::JerkRetimeResult jr;
+  if (o.max_jerk) jr = solvers::retime_with_jerk(path, o);
+  const RetimeResult r = o.max_jerk ? std::move(jr.timing) : retime(path, o);
   if (r.status == RetimeStatus::kInvalidInput) throw UsageError(args.input + ": " + r.message);
   if (r.status == RetimeStatus::kInfeasible) throw Unreachable(args.input + ": " + r.message);
 
@@ -122,15 +129,30 @@ int run_retime(const RetimeArgs& args, std::ostream& out) {
   out << "wrote " << args.output << ": " << result.waypoints.size() << " rows, duration "
       << format_fixed(s.duration, 6) << " s (grid " << s.grid_intervals << ", "
       << s.tightening_passes << " passes"
-      << (s.duplicates > 0 ? ", " + std::to_string(s.duplicates) + " repeated waypoints merged"
-                           : std::string())
       << "); max joint speed " << format_fixed(100.0 * s.max_velocity_ratio_1khz, 4)
       << " %, acceleration " << format_fixed(100.0 * s.max_acceleration_ratio_1khz, 4)
       << " % of the limits at 1 kHz";
+  if (o.max_jerk) {
+    out << ", jerk " << format_fixed(100.0 * s.max_jerk_ratio_1khz, 4) << " % (Ipopt "
+        << jr.iterations << " iterations)";
+  }
   if (o.max_tcp_speed) {
     out << ", TCP speed " << format_fixed(100.0 * s.max_tcp_speed_ratio_1khz, 4) << " %";
   }
   out << ".\n";
+  if (o.max_tcp_speed) {
+    if (r.speed_shortfalls.empty()) {
+      out << "process speed " << format_fixed(1000.0 * *o.max_tcp_speed, 3)
+          << " mm/s held on every process segment.\n";
+    }
+    for (const SpeedShortfall& f : r.speed_shortfalls) {
+      out << "process speed not held: waypoints " << f.first_waypoint + 1 << "-"
+          << f.last_waypoint + 1 << " (t " << format_fixed(f.start_time, 3) << "-"
+          << format_fixed(f.end_time, 3) << " s), lowest TCP speed "
+          << format_fixed(1000.0 * f.min_speed, 3) << " mm/s of "
+          << format_fixed(1000.0 * *o.max_tcp_speed, 3) << " mm/s\n";
+    }
+  }
   return kExitOk;
 }
 
@@ -146,10 +168,14 @@ CommandRunner add_retime_command(CLI::App& app) {
                   "Joint speed limit rad/s: one value or v1,..,v6. Default: the robot's URDF");
   cmd->add_option("--amax", args->amax,
                   "Joint acceleration limit rad/s^2: one value or a1,..,a6. Default 15");
+  cmd->add_option("--jmax", args->jmax,
+                  "Joint jerk limit rad/s^3: one value or j1,..,j6 (solved with Ipopt)");
   cmd->add_option("--grid", args->grid, "Grid intervals N along the path. Default 2400");
   cmd->add_option("--robot", args->robot.robot,
                   "Built-in model or URDF for the default limits and --speed. Default ur5");
-  cmd->add_option("--speed", args->speed, "TCP speed limit (length per s, e.g. 50mm)");
+  cmd->add_option("--speed", args->speed,
+                  "Process speed (length per s, e.g. 50mm): TCP speed <= it everywhere and equal "
+                  "to it on process segments wherever the joint limits allow");
   cmd->add_option("--tcp", args->tcp, "TCP in the flange frame x,y,z,rx,ry,rz, for --speed");
   cmd->add_option("--resample", args->resample,
                   "Write servoj rows every PERIOD s (e.g. 0.002) instead of the input rows");

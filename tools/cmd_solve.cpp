@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <ostream>
@@ -13,12 +14,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_collision.hpp"
 #include "cli_parse.hpp"
 #include "cli_robot.hpp"
 #include "urcam/core/branch_choice.hpp"
 #include "urcam/core/file_io.hpp"
 #include "urcam/core/pose.hpp"
 #include "urcam/core/trajectory_csv.hpp"
+#include "urcam/solvers/collision.hpp"
+#include "urcam/solvers/path_problem.hpp"
+#include "urcam/solvers/solve.hpp"
 
 namespace urcam::cli {
 namespace {
@@ -39,7 +44,19 @@ struct SolveArgs {
   std::string slack = "1";
   std::optional<std::string> start;
   std::optional<std::string> report;
+  std::string solver = "ipopt";
+  std::string position_tol = "0";
+  std::string tilt_tol = "0";
+  int max_iter = 200;
+  std::string hessian = "exact";
+  bool allow_partial = false;
+  CollisionFlags collision;  ///< --tool, --part, --margin, ...: a collision-aware solve
 };
+
+/// Diagnostics columns written into TRAJ.csv, one per WaypointMargins field.
+const std::vector<std::string> kDiagnosticColumns = {
+    "pos_err",       "tilt",         "z_rot",          "sin_q5",     "sin_q3",
+    "shoulder_dist", "limit_margin", "manipulability", "speed_ratio"};
 
 int parse_samples(const std::string& text) {
   int v = 0;
@@ -53,7 +70,7 @@ int parse_samples(const std::string& text) {
   return v;
 }
 
-BranchChoiceOptions parse_options(const SolveArgs& args) {
+BranchChoiceOptions parse_stage1(const SolveArgs& args) {
   BranchChoiceOptions o;
   const double free_z = parse_scalar("--free-z", args.free_z, Quantity::kAngle);
   // 180deg converts to pi up to rounding; accept it as the full circle.
@@ -81,26 +98,108 @@ BranchChoiceOptions parse_options(const SolveArgs& args) {
   return o;
 }
 
-json report_json(const SolveArgs& args, const BranchChoiceOptions& o, const BranchChoiceResult& r,
-                 std::size_t waypoints, double seconds) {
+solvers::PathSolveOptions parse_options(const SolveArgs& args) {
+  solvers::PathSolveOptions o;
+  o.stage1 = parse_stage1(args);
+  if (args.solver == "none") {
+    o.run_stage2 = false;
+  } else if (args.solver == "ipopt" || args.solver == "nlopt-slsqp" ||
+             args.solver == "nlopt-auglag") {
+    o.solver = args.solver;
+  } else {
+    std::string m = "--solver: expected ipopt, nlopt-slsqp, nlopt-auglag or none, got '";
+    m.append(args.solver).append("'");
+    throw UsageError(m);
+  }
+  o.problem.position_tolerance =
+      parse_scalar("--position-tol", args.position_tol, Quantity::kLength);
+  if (!(o.problem.position_tolerance >= 0.0) || !std::isfinite(o.problem.position_tolerance)) {
+    std::string m = "--position-tol: expected a length >= 0, got '";
+    m.append(args.position_tol).append("'");
+    throw UsageError(m);
+  }
+  o.problem.tilt_tolerance = parse_scalar("--tilt-tol", args.tilt_tol, Quantity::kAngle);
+  if (!(o.problem.tilt_tolerance >= 0.0 && o.problem.tilt_tolerance < kPi / 2)) {
+    std::string m = "--tilt-tol: expected an angle in [0, 90deg), got '";
+    m.append(args.tilt_tol).append("'");
+    throw UsageError(m);
+  }
+  if (args.max_iter < 1) {
+    std::string m = "--max-iter: expected an integer >= 1, got '";
+    m.append(std::to_string(args.max_iter)).append("'");
+    throw UsageError(m);
+  }
+  o.max_iterations = args.max_iter;
+  if (args.hessian == "exact") {
+    o.hessian = solvers::HessianMode::kExact;
+  } else if (args.hessian == "lbfgs") {
+    o.hessian = solvers::HessianMode::kLimitedMemory;
+  } else {
+    std::string m = "--hessian: expected exact or lbfgs, got '";
+    m.append(args.hessian).append("'");
+    throw UsageError(m);
+  }
+  o.allow_partial = args.allow_partial;
+  return o;
+}
+
+/// The value of diagnostics column `c` (kDiagnosticColumns order) of a waypoint.
+double diagnostic(const solvers::WaypointMargins& m, std::size_t c) {
+  const double v[] = {m.position_error, m.tilt,        m.z_rotation,     m.wrist,      m.elbow,
+                      m.shoulder,       m.joint_limit, m.manipulability, m.speed_ratio};
+  return v[c];
+}
+
+json report_json(const SolveArgs& args, const solvers::PathSolveOptions& o,
+                 const solvers::PathSolveResult& r, std::size_t waypoints) {
   json j;
-  j["status"] = to_string(r.status);
+  j["status"] = solvers::to_string(r.status);
   j["message"] = r.message;
   j["failed_index"] = r.failed_index ? json(*r.failed_index) : json(nullptr);
+  j["partial"] = r.partial;
   j["input"] = args.input;
   j["waypoints"] = waypoints;
-  j["stage"] = "branch choice (stage 1); no whole-path NLP smoothing (stage 2) applied";
-  j["options"] = {{"free_z_range", o.free_z_range},
-                  {"free_z_samples", o.free_z_samples},
-                  {"speed", o.speed},
-                  {"speed_slack", o.speed_slack},
-                  {"min_step_time", o.min_step_time},
-                  {"angular_speed", o.angular_speed}};
-  j["time_s"] = seconds;
-  j["cost"] = r.ok() ? json(r.cost) : json(nullptr);
-  j["max_speed_ratio"] = r.ok() ? json(r.max_speed_ratio) : json(nullptr);
-  j["candidate_counts"] = r.candidate_counts;
-  j["free_z"] = r.free_z;
+  j["written_waypoints"] = r.q.size();
+  j["stage"] = o.run_stage2 ? "branch choice (stage 1) + whole-path NLP (stage 2)"
+                            : "branch choice (stage 1) only (--solver none)";
+  j["solver"] = o.run_stage2 ? json(o.solver) : json(nullptr);
+  j["hessian"] = o.hessian == solvers::HessianMode::kLimitedMemory ? "lbfgs" : "exact";
+  j["options"] = {{"free_z_range", o.stage1.free_z_range},
+                  {"free_z_samples", o.stage1.free_z_samples},
+                  {"speed", o.stage1.speed},
+                  {"speed_slack", o.stage1.speed_slack},
+                  {"min_step_time", o.stage1.min_step_time},
+                  {"angular_speed", o.stage1.angular_speed},
+                  {"position_tolerance", o.problem.position_tolerance},
+                  {"tilt_tolerance", o.problem.tilt_tolerance},
+                  {"max_iterations", o.max_iterations},
+                  {"tolerance", o.tolerance},
+                  {"constraint_tolerance", o.constraint_tolerance}};
+  const solvers::PathSolveStatistics& s = r.statistics;
+  j["time_s"] = {
+      {"stage1", s.stage1_seconds}, {"stage2", s.stage2_seconds}, {"total", s.total_seconds}};
+  j["iterations"] = s.iterations;
+  j["solver_status"] = s.solver_status;
+  j["solver_message"] = s.solver_message;
+  j["objective"] = std::isfinite(s.objective) ? json(s.objective) : json(nullptr);
+  j["constraint_violation"] =
+      std::isfinite(s.constraint_violation) ? json(s.constraint_violation) : json(nullptr);
+  j["problem"] = {{"variables", s.variables},
+                  {"constraints", s.constraints},
+                  {"jacobian_nonzeros", s.jacobian_nonzeros},
+                  {"hessian_nonzeros", s.hessian_nonzeros}};
+  j["relaxed_targets"] = s.relaxed_targets;
+  j["stage1_cost"] = s.stage1_cost;
+  j["candidate_counts"] = r.stage1_candidate_counts;
+  j["free_z"] = r.stage1_free_z;
+  json margins = json::object();
+  for (std::size_t c = 0; c < kDiagnosticColumns.size(); ++c) {
+    std::vector<double> v;
+    v.reserve(r.margins.size());
+    for (const solvers::WaypointMargins& m : r.margins) v.push_back(diagnostic(m, c));
+    margins[kDiagnosticColumns[c]] = v;
+  }
+  j["margins"] = margins;
   return j;
 }
 
@@ -121,8 +220,18 @@ int run_solve(const SolveArgs& args, std::ostream& out) {
     m.append(args.output).append("' is the input file; refusing to overwrite it");
     throw UsageError(m);
   }
-  const BranchChoiceOptions o = parse_options(args);
+  solvers::PathSolveOptions o = parse_options(args);
   const RobotModel model = load_robot_from_flags(args.robot);
+  // With cell flags, stage 1 drops colliding candidates and the NLP keeps the margin.
+  std::unique_ptr<solvers::CollisionQuery> query;
+  if (collision_requested(args.collision)) {
+    const auto scene = build_collision_scene(model, args.collision, o.stage1.X_FT);
+    query = std::make_unique<solvers::CollisionQuery>(scene);
+    o.stage1.clearance = query.get();
+    o.problem.clearance = query.get();
+    // Pairs enter the NLP's active set 20 mm before they reach their margin.
+    o.problem.clearance_activation = scene->margin() + 0.02;
+  }
   if (!model.ur_geometry().exact &&
       model.ur_geometry().residual > RobotModel::kMaxPolishedResidual) {
     std::string m = "--robot: ";
@@ -150,28 +259,55 @@ int run_solve(const SolveArgs& args, std::ostream& out) {
     targets.push_back(path.waypoints[k].X_BT());
   }
 
-  const auto t0 = std::chrono::steady_clock::now();
-  const BranchChoiceResult r = choose_branches(model, targets, o);
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  write_report(args, report_json(args, o, r, targets.size(), seconds));
+  const solvers::PathSolveResult r = solvers::solve_path(model, targets, o);
+  write_report(args, report_json(args, o, r, targets.size()));
+  std::string failure;
   if (!r.ok()) {
-    std::string m = args.input;
-    m.append(": ").append(r.message).append(" (waypoints count from 0; CSV data row ");
-    m.append(std::to_string(*r.failed_index + 1)).append(")");
-    if (r.status == BranchChoiceStatus::kInvalidPose) throw UsageError(m);
-    throw Unreachable(m);
+    failure = args.input;
+    failure.append(": ").append(r.message);
+    if (r.failed_index) {
+      failure.append(" (waypoints count from 0; CSV data row ");
+      failure.append(std::to_string(*r.failed_index + 1)).append(")");
+    }
+    if (r.status == solvers::PathSolveStatus::kInvalidPose) throw UsageError(failure);
+    if (!r.partial || r.q.empty()) throw Unreachable(failure);
   }
 
-  int rotated = 0;
+  // Output rows: the input rows with joints and diagnostics; the pose columns keep the input
+  // pose when the solved joints reach it (1e-9), else they hold the pose reached (free-Z turned
+  // it, or a tolerance was used), so FK of every written row reproduces its pose.
+  path.waypoints.resize(r.q.size());
+  std::vector<std::size_t> column(kDiagnosticColumns.size());
+  for (std::size_t c = 0; c < kDiagnosticColumns.size(); ++c) {
+    const auto it =
+        std::find(path.extra_columns.begin(), path.extra_columns.end(), kDiagnosticColumns[c]);
+    column[c] = static_cast<std::size_t>(it - path.extra_columns.begin());
+    if (it == path.extra_columns.end()) path.extra_columns.push_back(kDiagnosticColumns[c]);
+  }
+  int moved = 0;
   for (std::size_t k = 0; k < path.waypoints.size(); ++k) {
     Waypoint& w = path.waypoints[k];
     w.q = r.q[k];
-    if (r.free_z[k] != 0.0) {
-      Isometry3 X = targets[k];
-      X.rotate(Eigen::AngleAxisd(r.free_z[k], Vector3::UnitZ()));
+    const Isometry3 X = model.forward(r.q[k]) * o.stage1.X_FT;
+    if ((X.translation() - targets[k].translation()).norm() > 1e-9 ||
+        rotation_angle_between(X.linear(), targets[k].linear()) > 1e-9) {
       w.pose_BT = pose_to_vector(X);
-      ++rotated;
+      ++moved;
+    }
+    w.extra.resize(path.extra_columns.size(), std::numeric_limits<double>::quiet_NaN());
+    for (std::size_t c = 0; c < kDiagnosticColumns.size(); ++c) {
+      w.extra[column[c]] = diagnostic(r.margins[k], c);
+    }
+  }
+  if (query) {
+    // Clearance minus margin per waypoint (m), the closest pair of the whole cell.
+    const auto it = std::find(path.extra_columns.begin(), path.extra_columns.end(), "clearance");
+    const auto c = static_cast<std::size_t>(it - path.extra_columns.begin());
+    if (it == path.extra_columns.end()) path.extra_columns.push_back("clearance");
+    for (std::size_t k = 0; k < path.waypoints.size(); ++k) {
+      Waypoint& w = path.waypoints[k];
+      w.extra.resize(path.extra_columns.size(), std::numeric_limits<double>::quiet_NaN());
+      w.extra[c] = query->min_margin(*w.q, nullptr);
     }
   }
   try {
@@ -179,13 +315,37 @@ int run_solve(const SolveArgs& args, std::ostream& out) {
   } catch (const std::runtime_error& e) {
     throw UsageError(std::string("-o: ").append(e.what()));
   }
-  const auto [lo, hi] = std::minmax_element(r.candidate_counts.begin(), r.candidate_counts.end());
-  out << "wrote " << args.output << ": " << path.waypoints.size() << " waypoints, " << *lo << ".."
-      << *hi << " IK candidates per waypoint, largest joint step "
-      << format_fixed(100.0 * r.max_speed_ratio, 2) << " % of the speed limit at "
-      << format_fixed(o.speed, 6) << " m/s";
-  if (o.free_z_range > 0.0) out << ", " << rotated << " poses turned about tool Z";
-  out << ", " << format_fixed(seconds, 3) << " s (stage 1 only; no NLP smoothing yet).\n";
+  const solvers::PathSolveStatistics& s = r.statistics;
+  if (!failure.empty()) {
+    std::string m = failure;
+    m.append("; --allow-partial: wrote the feasible prefix, waypoints 0..");
+    m.append(std::to_string(r.q.size() - 1)).append(" of ");
+    m.append(std::to_string(targets.size())).append(", to ").append(args.output);
+    throw Unreachable(m);
+  }
+  double worst_pos = 0.0;
+  double worst_tilt = 0.0;
+  double worst_ratio = 0.0;
+  double min_wrist = 1.0;
+  for (const solvers::WaypointMargins& m : r.margins) {
+    worst_pos = std::max(worst_pos, m.position_error);
+    worst_tilt = std::max(worst_tilt, m.tilt);
+    worst_ratio = std::max(worst_ratio, m.speed_ratio);
+    min_wrist = std::min(min_wrist, m.wrist);
+  }
+  out << "wrote " << args.output << ": " << path.waypoints.size() << " waypoints";
+  if (o.run_stage2) {
+    out << ", " << o.solver << " " << s.iterations << " iterations";
+  } else {
+    out << ", stage 1 only";
+  }
+  out << ", largest position error " << format_fixed(worst_pos * 1000.0, 6) << " mm, tilt "
+      << format_fixed(worst_tilt * 180.0 / kPi, 4) << " deg, largest joint step "
+      << format_fixed(100.0 * worst_ratio, 2) << " % of the speed limit at "
+      << format_fixed(o.stage1.speed, 6) << " m/s, min |sin q5| " << format_fixed(min_wrist, 4);
+  if (moved > 0) out << ", " << moved << " poses written as reached";
+  out << ", " << format_fixed(s.stage1_seconds, 3) << " + " << format_fixed(s.stage2_seconds, 3)
+      << " s.\n";
   return kExitOk;
 }
 
@@ -194,13 +354,14 @@ int run_solve(const SolveArgs& args, std::ostream& out) {
 CommandRunner add_solve_command(CLI::App& app) {
   auto args = std::make_shared<SolveArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "solve", "Choose the joints of a CSV of TCP poses for the whole path at once (stage 1)");
+      "solve", "Choose the joints of a CSV of TCP poses for the whole path at once");
   cmd->add_option("input", args->input, "Trajectory CSV (Table 2) with a TCP pose on every row")
       ->required();
   cmd->add_option("-o,--output", args->output,
                   "CSV to write (atomically): the same rows with the joint columns filled")
       ->required();
   add_robot_flags(*cmd, args->robot);
+  add_collision_options(cmd, args->collision);
   cmd->add_option("--tcp", args->tcp, "TCP in the flange frame x,y,z,rx,ry,rz. Default: flange");
   cmd->add_option("--free-z", args->free_z,
                   "Allowed tool rotation about its own Z, +-ANGLE in [0, 180deg]: 0 (default) "
@@ -214,13 +375,28 @@ CommandRunner add_solve_command(CLI::App& app) {
                   "Factor >= 1 on the joint step a speed limit allows. Default 1");
   cmd->add_option("--start", args->start,
                   "Joints q1,..,q6 the robot starts from: picks the branch and turns nearest it");
+  cmd->add_option("--solver", args->solver,
+                  "Stage 2 back-end: ipopt (default), nlopt-slsqp (small paths), nlopt-auglag, "
+                  "or none (stage 1 only: exact IK joints, no smoothing)");
+  cmd->add_option("--position-tol", args->position_tol,
+                  "Allowed TCP position error, e.g. 0.1mm. Default 0 (exact)");
+  cmd->add_option("--tilt-tol", args->tilt_tol,
+                  "Allowed tool-axis tilt from the target Z, e.g. 1deg, < 90deg. Default 0");
+  cmd->add_option("--max-iter", args->max_iter,
+                  "Stage 2 iteration limit (NLopt: evaluations). Default 200");
+  cmd->add_option("--hessian", args->hessian,
+                  "exact (default: analytic Hessian of the Lagrangian) or lbfgs");
+  cmd->add_flag("--allow-partial", args->allow_partial,
+                "On failure write the feasible prefix (still exit 3, says so)");
   cmd->add_option("--report", args->report,
-                  "JSON report: status, message, per-waypoint candidate counts and free-Z used");
+                  "JSON report: status, message, per-stage times, iterations, per-waypoint "
+                  "margins, candidate counts and free-Z used");
   cmd->footer(
-      "Stage 1 only: a consistent IK branch for the whole path (no flips, no wind-up past the "
-      "joint limits, no step beyond the joint speed limits at --speed). Stage 2, the Ipopt NLP "
-      "that smooths the path and keeps away from singularities, is not there yet. Exit 3 names "
-      "the first waypoint without a continuous path and why. See docs/solve.md.");
+      "Stage 1 picks a consistent IK branch for the whole path (no flips, no wind-up past the "
+      "joint limits, no step beyond the joint speed limits at --speed); stage 2, one nonlinear "
+      "program over the whole path (Ipopt by default), smooths it, keeps away from singularities "
+      "and uses --position-tol / --tilt-tol / --free-z. TRAJ.csv gets the joints and diagnostics "
+      "columns. Exit 3 names the first failing waypoint and why. See docs/solve.md.");
   return [args](std::ostream& out) { return run_solve(*args, out); };
 }
 

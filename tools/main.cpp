@@ -11,12 +11,16 @@
 
 #include "cli_parse.hpp"
 #include "cmd_check.hpp"
+#include "cmd_collide.hpp"
 #include "cmd_image.hpp"
 #include "cmd_retime.hpp"
 #include "cmd_mesh.hpp"
 #include "cmd_plan.hpp"
+#include "cmd_surface.hpp"
 #include "cmd_script.hpp"
 #include "cmd_solve.hpp"
+#include "cmd_view.hpp"
+#include "cmd_pick.hpp"
 #include "commands.hpp"
 
 #ifndef URCAM_VERSION
@@ -48,8 +52,12 @@ int run(int argc, char** argv) {
   commands.emplace_back("check", urcam::cli::add_check_command(app));
   commands.emplace_back("retime", urcam::cli::add_retime_command(app));
   commands.emplace_back("mesh-info", urcam::cli::add_mesh_command(app));
+  commands.emplace_back("surface", urcam::cli::add_surface_command(app));
   commands.emplace_back("solve", urcam::cli::add_solve_command(app));
   commands.emplace_back("plan", urcam::cli::add_plan_command(app));
+  commands.emplace_back("collide", urcam::cli::add_collide_command(app));
+  commands.emplace_back("view", urcam::cli::add_view_command(app));
+  commands.emplace_back("pick", urcam::cli::add_pick_command(app));
 
   // CLI11 would only say "A subcommand is required" for a mistyped command: name it.
   if (argc > 1 && argv[1][0] != '-') {

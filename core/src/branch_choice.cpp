@@ -111,6 +111,10 @@ void build_rung(const RobotModel& model, const Isometry3& X_BT, const std::vecto
   int solutions = 0;
   IkSolutions first_failure;
   bool failed = false;
+  // Clearance rejections (candidates counted inside the joint limits) and the best miss.
+  std::size_t rejected = 0;
+  double best_margin = -kInf;
+  ClearanceWitness worst;
   for (std::size_t s = 0; s < angles.size(); ++s) {
     Isometry3 X = X_BT;
     if (angles[s] != 0.0) X.rotate(Eigen::AngleAxisd(angles[s], Vector3::UnitZ()));
@@ -122,9 +126,34 @@ void build_rung(const RobotModel& model, const Isometry3& X_BT, const std::vecto
     }
     solutions += ik.count;
     for (int i = 0; i < ik.count; ++i) {
+      const std::size_t first = rung.q.size();
       const int added = expand_into_limits(ik.q[static_cast<std::size_t>(i)], limits, rung.q);
+      if (added > 0 && o.clearance != nullptr) {
+        // The +-2 pi variants of one IK solution place every link identically, so one
+        // clearance query decides for all of them.
+        ClearanceWitness witness;
+        const double margin = o.clearance->min_margin(rung.q[first], &witness);
+        if (margin < 0.0) {
+          rejected += added;
+          if (margin > best_margin) {
+            best_margin = margin;
+            worst = witness;
+          }
+          rung.q.resize(first);
+          continue;
+        }
+      }
       rung.sample.insert(rung.sample.end(), static_cast<std::size_t>(added), static_cast<int>(s));
     }
+  }
+  if (rung.q.empty() && rejected > 0) {
+    rung.status = BranchChoiceStatus::kNoClearance;
+    rung.reason = std::to_string(rejected);
+    rung.reason.append(
+        " candidates inside the joint limits, none clear: best misses its margin by ");
+    rung.reason.append(num(-best_margin)).append(" m (");
+    rung.reason.append(worst.body_a).append(" - ").append(worst.body_b).append(")");
+    return;
   }
   if (rung.q.empty()) {
     if (solutions > 0) {
@@ -207,6 +236,8 @@ const char* to_string(BranchChoiceStatus status) {
       return "outside joint limits";
     case BranchChoiceStatus::kNoContinuousPath:
       return "no continuous path";
+    case BranchChoiceStatus::kNoClearance:
+      return "no clearance";
   }
   return "unknown";
 }

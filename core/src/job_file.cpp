@@ -281,8 +281,7 @@ double scalar(const YAML::Node& node, const JobKey& key, Quantity q, const Origi
   }
   const bool low = key.min_exclusive ? !(v > key.min) : !(v >= key.min);
   if (low || !(v <= key.max)) {
-    fail(o, what + ": " + format_number(v) + " is out of range (expected " + range_text(key) +
-                ")");
+    fail(o, what + ": " + format_number(v) + " is out of range (expected " + range_text(key) + ")");
   }
   return v;
 }
@@ -297,8 +296,7 @@ void list_of(const YAML::Node& node, const JobKey& key, const Origin& base, std:
                 " values), got " + got);
   }
   for (std::size_t i = 0; i < n; ++i) {
-    out.push_back(scalar(node[i], key, kinds[i], base,
-                         what + " value " + std::to_string(i + 1)));
+    out.push_back(scalar(node[i], key, kinds[i], base, what + " value " + std::to_string(i + 1)));
   }
 }
 
@@ -316,8 +314,8 @@ Value convert(const YAML::Node& node, const JobKey& key, const Origin& base) {
   v.set = true;
   v.origin = origin_of(node, base);
   const std::string what(key.key);
-  if (node.IsNull()) fail(v.origin, what + ": expected " + std::string(to_string(key.kind)) +
-                                        ", got nothing");
+  if (node.IsNull())
+    fail(v.origin, what + ": expected " + std::string(to_string(key.kind)) + ", got nothing");
   switch (key.kind) {
     case K::kLength:
     case K::kAngle:
@@ -328,8 +326,8 @@ Value convert(const YAML::Node& node, const JobKey& key, const Origin& base) {
       break;
     case K::kInteger: {
       const double d = scalar(node, key, Quantity::kNumber, base, what);
-      if (d != std::floor(d)) fail(v.origin, what + ": expected a whole number, got '" +
-                                                 node.Scalar() + "'");
+      if (d != std::floor(d))
+        fail(v.origin, what + ": expected a whole number, got '" + node.Scalar() + "'");
       v.integer = static_cast<std::int64_t>(d);
       v.as_yaml = std::to_string(v.integer);
       break;
@@ -350,8 +348,9 @@ Value convert(const YAML::Node& node, const JobKey& key, const Origin& base) {
     case K::kString:
     case K::kPath:
     case K::kEnum: {
-      if (!node.IsScalar()) fail(v.origin, what + ": expected " + std::string(to_string(key.kind)) +
-                                               ", got a list or map");
+      if (!node.IsScalar())
+        fail(v.origin,
+             what + ": expected " + std::string(to_string(key.kind)) + ", got a list or map");
       v.text = node.Scalar();
       if (key.kind == K::kEnum) {
         const std::vector<std::string> choices = split(key.choices, '|');
@@ -435,7 +434,8 @@ void collect(const YAML::Node& map, const std::string& prefix, const Origin& bas
   for (const auto& item : map) {
     const Origin o = origin_of(item.first, base);
     if (!item.first.IsScalar()) fail(o, "expected a key name, got a list or map");
-    const std::string full = prefix.empty() ? item.first.Scalar() : prefix + "." + item.first.Scalar();
+    const std::string full =
+        prefix.empty() ? item.first.Scalar() : prefix + "." + item.first.Scalar();
     if (find_key(full) != nullptr) {
       if (out.count(full) != 0) fail(o, "key '" + full + "' given twice");
       out[full] = {item.second, base};
@@ -597,8 +597,8 @@ JobConfig parse_job_file(std::string_view text, const std::filesystem::path& fil
 
   // robot
   c.robot.model = val("robot.model").text;
-  const bool model_is_file = c.robot.model.find('/') != std::string::npos ||
-                             c.robot.model.ends_with(".urdf");
+  const bool model_is_file =
+      c.robot.model.find('/') != std::string::npos || c.robot.model.ends_with(".urdf");
   if (model_is_file) {
     const std::filesystem::path p = resolve(job_dir, c.robot.model);
     require_file(val("robot.model"), p, "robot.model");
@@ -722,16 +722,15 @@ JobConfig parse_job_file(std::string_view text, const std::filesystem::path& fil
     const Value& v = values.at(std::string(key.key));
     if (!v.set) continue;
     const Origin& o = v.origin;
-    c.origins.emplace_back(std::string(key.key),
-                           o.line > 0 ? o.where + ":" + std::to_string(o.line) + ":" +
-                                            std::to_string(o.column)
-                                      : o.where);
+    c.origins.emplace_back(std::string(key.key), o.line > 0
+                                                     ? o.where + ":" + std::to_string(o.line) +
+                                                           ":" + std::to_string(o.column)
+                                                     : o.where);
   }
   return c;
 }
 
-JobConfig load_job_file(const std::filesystem::path& file,
-                        std::span<const std::string> overrides) {
+JobConfig load_job_file(const std::filesystem::path& file, std::span<const std::string> overrides) {
   std::ifstream in(file, std::ios::binary);
   if (!in) throw JobFileError(file.string(), 0, 0, "cannot read the job file");
   std::ostringstream text;

@@ -1,5 +1,6 @@
 #include "urcam/core/kinematic_chain.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -108,6 +109,24 @@ void KinematicChain::jacobian_from_workspace(const ChainWorkspace& ws, Matrix6& 
     const Vector3 z = ws.X_BL[i].linear().col(2);
     J_BT.block<3, 1>(0, i) = z.cross(p_BT - ws.X_BL[i].translation());
     J_BT.block<3, 1>(3, i) = z;
+  }
+}
+
+void KinematicChain::point_jacobian(const ChainWorkspace& ws, int frame, const Vector3& p_B,
+                                    Eigen::Matrix<double, 3, kNumJoints>& J_p) const {
+  if (frame < -1 || frame > kNumJoints) {
+    throw std::invalid_argument(
+        "KinematicChain::point_jacobian: expected a frame in [-1, 6], got " +
+        std::to_string(frame));
+  }
+  // The tip is rigid on the last link, so it moves with all six joints, like L6.
+  const int last = std::min(frame, kNumJoints - 1);
+  for (int j = 0; j < kNumJoints; ++j) {
+    if (j <= last) {
+      J_p.col(j) = ws.X_BL[j].linear().col(2).cross(p_B - ws.X_BL[j].translation());
+    } else {
+      J_p.col(j).setZero();
+    }
   }
 }
 

@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -23,6 +25,9 @@ constexpr double kCheckSlack = 1e-12;
 /// Relative margin below the limit that a tightened interval aims at (costs ~1e-6 of duration
 /// on the intervals that need it, saves passes).
 constexpr double kShrinkMargin = 1e-6;
+/// The same for the velocity limits, smaller because a velocity-type cap that binds is the process
+/// speed itself, which must be held to 1e-6 relative (see process_speed_tolerance).
+constexpr double kVelocityShrinkMargin = 1e-8;
 /// Exponent g of the time law in the first and last grid interval when the path starts (ends) at
 /// rest: b(s) = b_1 (s / ds)^g instead of linear. The clamped spline has q'(0) = 0, so the joint
 /// acceleration there is b_1 (s/ds)^g (2c (1 + g/2) + d s (6 + 3g/2)) (q = q0 + c s^2 + d s^3):
@@ -36,11 +41,10 @@ constexpr double kMaxSamples = 1e8;
 std::string number_text(double v) {
   if (std::isnan(v)) return "nan";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  std::string s = std::to_string(v);
-  // std::to_string prints 6 decimals; trim trailing zeros for readable messages.
-  while (!s.empty() && s.back() == '0') s.pop_back();
-  if (!s.empty() && s.back() == '.') s.pop_back();
-  return s;
+  // Shortest readable form with 9 significant digits: "-1", "0.05", "1e-12".
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
 }
 
 RetimeResult invalid(std::string message) {
@@ -78,8 +82,8 @@ struct Sample {
 
 /// Per interval i: the samples at lambda = 0, 1/2, 1 share the grid-point samples.
 struct Grid {
-  std::size_t n = 0;   // intervals
-  double ds = 0.0;     // interval length in s
+  std::size_t n = 0;        // intervals
+  double ds = 0.0;          // interval length in s
   std::vector<Sample> at;   // n + 1 grid points
   std::vector<Sample> mid;  // n midpoints
 };
@@ -392,7 +396,7 @@ class Retimer {
         clean = false;
       }
       if (rv > 1.0 + kCheckSlack) {
-        vel_scale_[i] *= (1.0 - kShrinkMargin) / rv;
+        vel_scale_[i] *= (1.0 - kVelocityShrinkMargin) / rv;
         clean = false;
       }
       vmax_ratio = std::max(vmax_ratio, rv);
@@ -419,6 +423,14 @@ class Retimer {
 
   void set_tcp_offset(const Vector3& p) { tcp_offset_ = p; }
 
+  /// Uses a given profile b (size N + 1) with constant sddot on every interval, end intervals
+  /// included (no end law), e.g. the jerk-limited solver's.
+  void set_profile(const std::vector<double>& b) {
+    b_ = b;
+    end_law_[0] = false;
+    end_law_[1] = false;
+  }
+
  private:
   /// The end laws apply at a rest end (path speed 0), when the end interval lies inside the end
   /// spline piece, N >= 2, and without a TCP speed limit (whose bound is not closed form).
@@ -440,8 +452,8 @@ class Retimer {
       for (int j = 0; j < kNumJoints; ++j) {
         const double c2 = std::abs(at_end.ddq[j]);
         const double d = std::abs(inside.ddq[j] - at_end.ddq[j]) / (6.0 * ds);
-        acc = std::max(acc, (c2 * (1.0 + 0.5 * g) + d * (6.0 + 1.5 * g) * ds) /
-                                o_.max_acceleration[j]);
+        acc = std::max(acc,
+                       (c2 * (1.0 + 0.5 * g) + d * (6.0 + 1.5 * g) * ds) / o_.max_acceleration[j]);
         const double v = (c2 * ds + 3.0 * d * ds * ds) / o_.max_velocity[j];
         vel = std::max(vel, v * v);
       }
@@ -491,7 +503,10 @@ class Retimer {
       for (int j = 0; j < kNumJoints; ++j) {
         add_acceleration(p.dq[j], p.ddq[j], lam, inv2ds, sa * o_.max_acceleration[j], xcap);
       }
-      if (p.w > 0.0) add_velocity(p.w, sv2, lam, xcap);
+      // Velocity only at the ends: a midpoint line couples b_i and b_i+1 and makes the greedy
+      // pass chatter (b zig-zags ~1e-5 below a speed cap); the check below tightens the rare
+      // interval whose linear b(s) rises above the cap between its ends.
+      if (p.w > 0.0 && k != 1) add_velocity(p.w, sv2, lam, xcap);
     }
   }
 
@@ -506,8 +521,7 @@ class Retimer {
   }
 
   /// -c <= q' a + q'' b(lam) <= c with a = (y - x) / (2 ds), b = (1 - lam) x + lam y.
-  void add_acceleration(double dq, double ddq, double lam, double inv2ds, double c,
-                        double& xcap) {
+  void add_acceleration(double dq, double ddq, double lam, double inv2ds, double c, double& xcap) {
     const double alpha = ddq * (1.0 - lam) - dq * inv2ds;
     const double beta = ddq * lam + dq * inv2ds;
     if (std::abs(beta) <= 1e-13 * std::abs(alpha)) {
@@ -551,9 +565,7 @@ double time_in_interval(double x, double a, double u) {
   return den > 0.0 ? 2.0 * u / den : (u == 0.0 ? 0.0 : kInf);
 }
 
-}  // namespace
-
-const char* to_string(RetimeStatus status) {
+const char* to_string_impl(RetimeStatus status) {
   switch (status) {
     case RetimeStatus::kOk:
       return "ok";
@@ -565,7 +577,22 @@ const char* to_string(RetimeStatus status) {
   return "unknown";
 }
 
-RetimeResult retime(const Trajectory& path, const RetimeOptions& o) {
+/// The knots s_k in [0, 1] of the distinct points q (uniform or by chord length).
+std::vector<double> make_knots(const std::vector<JointVector>& q, KnotSpacing spacing) {
+  std::vector<double> knots(q.size());
+  knots[0] = 0.0;
+  for (std::size_t k = 1; k < q.size(); ++k) {
+    knots[k] = spacing == KnotSpacing::kUniform ? static_cast<double>(k)
+                                                : knots[k - 1] + (q[k] - q[k - 1]).norm();
+  }
+  const double total = knots.back();
+  for (double& s : knots) s /= total;
+  knots.back() = 1.0;
+  return knots;
+}
+
+RetimeResult retime_impl(const Trajectory& path, const RetimeOptions& o,
+                         const std::vector<double>* profile) {
   // ---- validate
   if (std::string m = check_limits("max_velocity", o.max_velocity); !m.empty()) return invalid(m);
   if (std::string m = check_limits("max_acceleration", o.max_acceleration); !m.empty()) {
@@ -591,6 +618,9 @@ RetimeResult retime(const Trajectory& path, const RetimeOptions& o) {
     if (o.robot == nullptr) return invalid("max_tcp_speed: needs a robot model (robot is null)");
     if (!o.tcp.allFinite()) return invalid("tcp: expected finite numbers");
   }
+  if (o.max_jerk) {
+    if (std::string m = check_limits("max_jerk", *o.max_jerk); !m.empty()) return invalid(m);
+  }
   if (!std::isfinite(o.sample_period) || o.sample_period < 0.0) {
     return invalid("sample_period: expected a finite value >= 0, got " +
                    number_text(o.sample_period));
@@ -598,6 +628,10 @@ RetimeResult retime(const Trajectory& path, const RetimeOptions& o) {
   if (!std::isfinite(o.duplicate_tolerance) || o.duplicate_tolerance < 0.0) {
     return invalid("duplicate_tolerance: expected a finite value >= 0, got " +
                    number_text(o.duplicate_tolerance));
+  }
+  if (!(o.process_speed_tolerance >= 0.0 && o.process_speed_tolerance < 1.0)) {
+    return invalid("process_speed_tolerance: expected a value in [0, 1), got " +
+                   number_text(o.process_speed_tolerance));
   }
   const std::size_t nw = path.waypoints.size();
   if (nw < 2) {
@@ -619,26 +653,34 @@ RetimeResult retime(const Trajectory& path, const RetimeOptions& o) {
       }
     }
     if (!q.empty() && (*w.q - q.back()).cwiseAbs().maxCoeff() <= o.duplicate_tolerance) {
-      point_of[k] = q.size() - 1;
-      continue;
+      // A repeated point has no path length, so no s(t) can move through it: reject it by index
+      // rather than merge it silently (the caller decides whether a dwell or a typo was meant).
+      std::string m = "waypoints ";
+      m.append(std::to_string(k)).append(" and ").append(std::to_string(k + 1));
+      m.append(" are the same point (joints differ by at most ");
+      m.append(number_text(o.duplicate_tolerance)).append(" rad); a path with repeated points");
+      m.append(" cannot be retimed: remove the repeat");
+      return invalid(m);
     }
     point_of[k] = q.size();
     q.push_back(*w.q);
   }
-  if (q.size() < 2) {
-    return invalid("path: all " + std::to_string(nw) +
-                   " waypoints are the same joint configuration; nothing to time");
-  }
-  std::vector<double> knots(q.size());
-  knots[0] = 0.0;
-  for (std::size_t k = 1; k < q.size(); ++k) {
-    knots[k] = o.knots == KnotSpacing::kUniform ? static_cast<double>(k)
-                                                : knots[k - 1] + (q[k] - q[k - 1]).norm();
-  }
-  const double total = knots.back();
-  for (double& s : knots) s /= total;
-  knots.back() = 1.0;
+  const std::vector<double> knots = make_knots(q, o.knots);
   const JointSpline spline(knots, q);
+  if (profile != nullptr) {
+    const std::vector<double>& pb = *profile;
+    if (pb.size() != o.grid_intervals + 1) {
+      return invalid("profile: expected " + std::to_string(o.grid_intervals + 1) +
+                     " values (grid_intervals + 1), got " + std::to_string(pb.size()));
+    }
+    for (std::size_t i = 0; i < pb.size(); ++i) {
+      const bool end = i == 0 || i + 1 == pb.size();
+      if (!std::isfinite(pb[i]) || pb[i] < 0.0 || (!end && !(pb[i] > 0.0))) {
+        return invalid("profile: value " + std::to_string(i) + " is " + number_text(pb[i]) +
+                       ", expected a finite b > 0 (>= 0 at the ends)");
+      }
+    }
+  }
 
   // ---- solve, check, tighten
   Retimer rt(spline, o);
@@ -646,26 +688,32 @@ RetimeResult retime(const Trajectory& path, const RetimeOptions& o) {
   rt.sample_grid();
   RetimeResult result;
   result.stats.waypoints = nw;
-  result.stats.duplicates = nw - q.size();
   result.stats.grid_intervals = o.grid_intervals;
   double vr = 0.0;
   double ar = 0.0;
   bool clean = false;
   int passes = 0;
+  if (profile != nullptr) {
+    // A given profile is checked (closed form, 1 kHz), not tightened.
+    rt.set_profile(*profile);
+    (void)rt.check_and_tighten(vr, ar);
+    clean = true;
+    passes = kMaxPasses;
+  }
   while (passes < kMaxPasses) {
     ++passes;
     if (!rt.solve()) {
       result.status = RetimeStatus::kInfeasible;
       result.grid_index = rt.failure_index();
       result.message = "grid point " + std::to_string(rt.failure_index()) + " of " +
-                       std::to_string(o.grid_intervals) + " (s = " +
-                       number_text(rt.grid_s(rt.failure_index())) + "): " + rt.failure();
+                       std::to_string(o.grid_intervals) +
+                       " (s = " + number_text(rt.grid_s(rt.failure_index())) + "): " + rt.failure();
       return result;
     }
     clean = rt.check_and_tighten(vr, ar);
     if (clean) break;
   }
-  result.stats.tightening_passes = passes;
+  result.stats.tightening_passes = profile != nullptr ? 0 : passes;
   if (!clean) {
     result.status = RetimeStatus::kInfeasible;
     result.message = "the limits still exceeded after " + std::to_string(kMaxPasses) +
@@ -763,26 +811,63 @@ RetimeResult retime(const Trajectory& path, const RetimeOptions& o) {
   };
   const double duration = t[n];
   const auto samples_1khz = static_cast<std::size_t>(std::floor(duration / 1e-3));
-  double v1k = 0.0, a1k = 0.0, tcp1k = 0.0;
+  double v1k = 0.0, a1k = 0.0, tcp1k = 0.0, j1k = 0.0;
+  JointVector prev_acc = JointVector::Zero();
+  double prev_time = 0.0;
+  // Process segments: the segment into waypoint k + 1 when its process flag is set; all segments
+  // when no waypoint carries the flag.
+  std::vector<char> process_segment(nw - 1, 1);
+  if (std::any_of(path.waypoints.begin(), path.waypoints.end(),
+                  [](const Waypoint& w) { return w.process.has_value(); })) {
+    for (std::size_t k = 0; k + 1 < nw; ++k) {
+      process_segment[k] = path.waypoints[k + 1].process.value_or(false) ? 1 : 0;
+    }
+  }
+  std::size_t last_short = std::numeric_limits<std::size_t>::max() - 1;
   for (std::size_t k = 0; k <= samples_1khz + 1; ++k) {
     const double time = k <= samples_1khz ? static_cast<double>(k) * 1e-3 : duration;
     double s = 0.0;
     const auto [sd, a] = state_at(time, s);
     for (int j = 0; j < kNumJoints; ++j) {
       v1k = std::max(v1k, std::abs(dqs[j] * sd) / o.max_velocity[j]);
-      a1k = std::max(a1k, std::abs(dqs[j] * a + ddqs[j] * sd * sd) / o.max_acceleration[j]);
+      const double acc = dqs[j] * a + ddqs[j] * sd * sd;
+      a1k = std::max(a1k, std::abs(acc) / o.max_acceleration[j]);
+      if (o.max_jerk && k > 0 && time > prev_time) {
+        const double jr = std::abs(acc - prev_acc[j]) / (time - prev_time) / (*o.max_jerk)[j];
+        j1k = std::max(j1k, jr);
+      }
+      prev_acc[j] = acc;
     }
+    prev_time = time;
     if (o.max_tcp_speed) {
       o.robot->chain().jacobian(qs, ws, J);
       const Vector3 v = J.topRows<3>() * dqs;
       const Vector3 w = J.bottomRows<3>() * dqs;
       const Vector3 r = ws.X_BT.linear() * o.tcp.head<3>();
-      tcp1k = std::max(tcp1k, (v + w.cross(r)).norm() * sd / *o.max_tcp_speed);
+      const double ratio = (v + w.cross(r)).norm() * sd / *o.max_tcp_speed;
+      tcp1k = std::max(tcp1k, ratio);
+      // Segment `piece` runs from waypoint piece to piece + 1 (no merged points).
+      if (process_segment[piece] && ratio < 1.0 - o.process_speed_tolerance) {
+        const double speed = ratio * *o.max_tcp_speed;
+        std::vector<SpeedShortfall>& out = result.speed_shortfalls;
+        // Contiguous samples, or a range sharing a waypoint with the last one (the dips of
+        // ~1e-5 that the grid's chattering leaves next to a limited stretch), extend it.
+        if (!out.empty() && (last_short + 1 == k || out.back().last_waypoint >= piece)) {
+          SpeedShortfall& f = out.back();
+          f.last_waypoint = std::max(f.last_waypoint, piece + 1);
+          f.end_time = time;
+          f.min_speed = std::min(f.min_speed, speed);
+        } else {
+          out.push_back({piece, piece + 1, time, time, speed});
+        }
+        last_short = k;
+      }
     }
   }
   result.stats.max_velocity_ratio_1khz = v1k;
   result.stats.max_acceleration_ratio_1khz = a1k;
   result.stats.max_tcp_speed_ratio_1khz = tcp1k;
+  result.stats.max_jerk_ratio_1khz = j1k;
 
   if (o.sample_period > 0.0) {
     if (duration / o.sample_period > kMaxSamples) {
@@ -795,12 +880,13 @@ RetimeResult retime(const Trajectory& path, const RetimeOptions& o) {
     result.samples.waypoints.reserve(count + 2);
     for (std::size_t k = 0; k <= count + 1; ++k) {
       double time = static_cast<double>(k) * o.sample_period;
-      if (k == count + 1) {
-        if (duration - static_cast<double>(count) * o.sample_period <= 1e-12) break;
-        time = duration;
+      if (k == count + 1 && duration - static_cast<double>(count) * o.sample_period <= 1e-12) {
+        break;
       }
+      // The last row stays on the period grid (a controller streams set-points every period):
+      // the first multiple at or after the end, where the robot has arrived and rests.
       double s = 0.0;
-      (void)state_at(time, s);
+      (void)state_at(std::min(time, duration), s);
       Waypoint w;
       w.move = MoveType::kServoJ;
       w.q = qs;
@@ -810,6 +896,35 @@ RetimeResult retime(const Trajectory& path, const RetimeOptions& o) {
   }
   result.status = RetimeStatus::kOk;
   return result;
+}
+
+}  // namespace
+
+const char* to_string(RetimeStatus status) { return to_string_impl(status); }
+
+RetimeResult retime(const Trajectory& path, const RetimeOptions& options) {
+  return retime_impl(path, options, nullptr);
+}
+
+RetimeResult retime_with_profile(const Trajectory& path, const RetimeOptions& options,
+                                 const std::vector<double>& grid_b) {
+  return retime_impl(path, options, &grid_b);
+}
+
+JointSpline retime_path_spline(const Trajectory& path, KnotSpacing knots) {
+  std::vector<JointVector> q;
+  q.reserve(path.waypoints.size());
+  for (std::size_t k = 0; k < path.waypoints.size(); ++k) {
+    if (!path.waypoints[k].q) {
+      throw std::invalid_argument("expected joints on every waypoint, got none on waypoint " +
+                                  std::to_string(k + 1));
+    }
+    q.push_back(*path.waypoints[k].q);
+  }
+  if (q.size() < 2) {
+    throw std::invalid_argument("expected at least 2 waypoints, got " + std::to_string(q.size()));
+  }
+  return JointSpline(make_knots(q, knots), q);
 }
 
 }  // namespace urcam

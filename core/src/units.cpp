@@ -58,8 +58,8 @@ std::string_view trim(std::string_view s) {
 double apply_unit(double v, std::string_view unit_text, Quantity kind) {
   std::string unit(unit_text);
   std::transform(unit.begin(), unit.end(), unit.begin(), to_lower);
-  const auto it = std::find_if(kUnits.begin(), kUnits.end(),
-                               [&](const Unit& u) { return u.name == unit; });
+  const auto it =
+      std::find_if(kUnits.begin(), kUnits.end(), [&](const Unit& u) { return u.name == unit; });
   if (it != kUnits.end() && it->kind == kind) {
     if (unit == "deg") return v / 180.0 * std::numbers::pi;
     return v * it->scale;

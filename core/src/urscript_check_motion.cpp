@@ -441,8 +441,35 @@ struct Matcher {
     return X;
   }
 
-  /// Compares one target with waypoint k.
+  /// Compares one target with waypoint k: its pose or joints, and its time.
   bool compare(const ScriptMotion& m, std::size_t k) {
+    return compare_target(m, k) && compare_time(m, k);
+  }
+
+  /// A movej/movel with a time t= must take the waypoint's segment time t_k - t_k-1 of the
+  /// trajectory (its `t` column, e.g. from `urcam retime`), to the 6 decimals the writer prints. A
+  /// move without t= (the script ignores the times) or a waypoint without a previous time is not
+  /// compared. The first waypoint of a pass has no segment in the trajectory.
+  bool compare_time(const ScriptMotion& m, std::size_t k) {
+    constexpr double kTimeTolerance = 1e-6;  // s: 6 printed decimals round by <= 5e-7
+    // servoj's t is its set-point period (streams are matched by their clock instead).
+    const bool timed_move =
+        m.type == ScriptMotionType::kMoveJ || m.type == ScriptMotionType::kMoveL;
+    if (!timed_move || !(m.t > 0.0) || k == 0) return true;
+    const Waypoint& w = trajectory.waypoints[k];
+    const Waypoint& prev = trajectory.waypoints[k - 1];
+    if (!w.t || !prev.t) return true;
+    const double expected = *w.t - *prev.t;
+    if (std::fabs(m.t - expected) <= kTimeTolerance) return true;
+    return fail_at(&m, std::string(to_string(m.type)) + " time t = " + format_number(m.t, 6) +
+                           " s differs from the segment time of " + waypoint_name(k) + ": " +
+                           format_number(expected, 6) + " s (t column " +
+                           format_number(*prev.t, 6) + " -> " + format_number(*w.t, 6) +
+                           " s, tolerance 1e-6 s)");
+  }
+
+  /// Compares one target's pose or joints with waypoint k.
+  bool compare_target(const ScriptMotion& m, std::size_t k) {
     const Waypoint& w = trajectory.waypoints[k];
     const std::string what = std::string(to_string(m.type)) + " target";
     if (m.q && w.q) {

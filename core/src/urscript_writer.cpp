@@ -1004,8 +1004,9 @@ UrScriptResult generate_urscript(const Trajectory& trajectory, const UrScriptOpt
     // Two stream waypoints within one servo period would share a set-point: the second would be
     // reached a period late and the one between skipped, a joint jump the robot cannot follow.
     if (t.move == MoveType::kServoJ && k > 0 && targets[k - 1].move == MoveType::kServoJ &&
-        *w.t - *wps[k - 1].t < options.servo_period) {
-      return invalid(k, "servoj: t = " + message_number(*w.t) + " s is less than one servo period (" +
+        *w.t - *wps[k - 1].t < options.servo_period * (1.0 - 1e-9)) {  // k * period rounds
+      return invalid(k, "servoj: t = " + message_number(*w.t) +
+                            " s is less than one servo period (" +
                             message_number(options.servo_period) + " s) after waypoint " +
                             std::to_string(k - 1) + "; retime the path or use a shorter period");
     }

@@ -7,14 +7,16 @@
 robot:
   model: ur5
 tool:
-  tcp: [0, 0, 180 mm, 0, 0, 0]        # straight torch, contact tip 180 mm from the flange
-  geometry: cylinder:15 mm,170 mm     # torch body; the last 10 mm (nozzle) may touch the weld
-  tip_allowance: 10 mm
+  tcp: [0, 0, 180 mm, 0, 0, 0]        # straight torch, wire tip 180 mm from the flange
+  geometry: cone:20 mm,6 mm,160 mm    # torch body tapering to the nozzle, 20 mm short of the tip
+  tip_allowance: 0
 part:
   mesh: plate_tube.stl
   pose: [0, -450 mm, 0, 0, 0, 0]
 path:
   source: surface
+  method: plane                       # round the wall; a geodesic would cut across the tube's
+                                      # bottom cap, hidden inside the plate (docs/surface.md)
   picks:                              # on the tube wall 1 mm above the plate, part frame
     - [25 mm, 0, 1 mm]                # 0 deg
     - [0, 25 mm, 1 mm]                # 90 deg: facing the robot
@@ -22,7 +24,7 @@ path:
   step: 2 mm
 process:
   speed: 8 mm/s                       # travel speed of the weld
-  work_angle: 45 deg                  # torch halfway between tube wall and plate
+  work_angle: -45 deg                 # torch halfway between tube wall and plate, pointing down
   approach: 20 mm
   retract: 20 mm
   io: standard                        # arc on/off on standard digital output 1

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <fstream>
 #include <iterator>
+#include <limits>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 #include <utility>
@@ -15,13 +17,15 @@
 #include "urcam/core/image_path.hpp"
 #include "urcam/core/mesh.hpp"
 #include "urcam/core/path_poses.hpp"
-#include "urcam/core/surface_path.hpp"
 #include "urcam/core/pose.hpp"
 #include "urcam/core/retime.hpp"
+#include "urcam/core/surface_path.hpp"
 #include "urcam/core/trajectory_csv.hpp"
 #include "urcam/core/urscript_check.hpp"
 #include "urcam/core/urscript_writer.hpp"
+#include "urcam/solvers/collision.hpp"
 #include "urcam/solvers/mesh_query.hpp"
+#include "urcam/solvers/path_problem.hpp"
 
 namespace urcam {
 namespace {
@@ -63,7 +67,9 @@ class Runner {
     try {
       stage("path", [&](json& m) { return path_stage(m, result); });
       stage("poses", [&](json& m) { return poses_stage(m); });
+      if (request_.scene) query_ = std::make_unique<solvers::CollisionQuery>(request_.scene);
       stage("joint path", [&](json& m) { return joint_stage(m); });
+      if (query_) stage("collisions", [&](json& m) { return collision_stage(m); });
       stage("retime", [&](json& m) { return retime_stage(m, result); });
       stage("script", [&](json& m) { return script_stage(m, result); });
       stage("check", [&](json& m) { return check_stage(m); });
@@ -171,8 +177,8 @@ class Runner {
   void surface_source(json& m) {
     const JobPart& part = job_.part;
     MeshLoadOptions lo;
-    lo.units = part.units == "cm"  ? LengthUnit::kCentimetre
-               : part.units == "m" ? LengthUnit::kMetre
+    lo.units = part.units == "cm"   ? LengthUnit::kCentimetre
+               : part.units == "m"  ? LengthUnit::kMetre
                : part.units == "in" ? LengthUnit::kInch
                                     : LengthUnit::kMillimetre;
     lo.up = part.up == "y" ? UpAxis::kY : UpAxis::kZ;
@@ -188,8 +194,8 @@ class Runner {
     constexpr double kPickTolerance = 1e-3;
     const SnapResult snap = snap_picks(index, job_.path.picks, kPickTolerance);
     if (!snap.ok()) {
-      throw StageFailure{PlanStatus::kBadInput,
-                         job_.where("path.picks") + "path.picks: " + snap.message, {}};
+      throw StageFailure{
+          PlanStatus::kBadInput, job_.where("path.picks") + "path.picks: " + snap.message, {}};
     }
     std::vector<SurfacePoint> picks = snap.picks;
     if (job_.path.closed) picks.push_back(picks.front());
@@ -271,9 +277,9 @@ class Runner {
     double process_length = 0.0;
     for (std::size_t k = 1; k < traj_.waypoints.size(); ++k) {
       if (!traj_.waypoints[k].process.value_or(false)) continue;
-      process_length += (traj_.waypoints[k].X_BT().translation() -
-                         traj_.waypoints[k - 1].X_BT().translation())
-                            .norm();
+      process_length +=
+          (traj_.waypoints[k].X_BT().translation() - traj_.waypoints[k - 1].X_BT().translation())
+              .norm();
     }
     process_length_ = process_length;
     m["max_step_m"] = step;
@@ -304,31 +310,126 @@ class Runner {
     o.q_start = job_.robot.home;
     // Travel moves are timed at the travel speed; the branch choice uses the slower process
     // speed everywhere, which only makes its joint-step test stricter.
-    const BranchChoiceResult r = choose_branches(robot_, targets, o);
-    m["stage1_status"] = to_string(r.status);
-    m["free_z_range_rad"] = o.free_z_range;
+    solvers::PathSolveOptions so;
+    so.stage1 = o;
+    so.problem.position_tolerance = job_.planner.position_tolerance;
+    so.problem.tilt_tolerance = job_.planner.tilt_tolerance;
+    so.problem.free_z_range = job_.planner.free_z;
+    so.problem.max_velocity = limits_.velocity;
+    so.problem.X_FT = X_FT_;
+    so.run_stage2 = job_.planner.solver != "none";
+    if (so.run_stage2) so.solver = job_.planner.solver;
+    so.max_iterations = static_cast<int>(job_.planner.max_iter);
+    if (query_) {
+      so.stage1.clearance = query_.get();
+      so.problem.clearance = query_.get();
+      // Pairs enter the NLP's active set 20 mm before they reach their margin.
+      so.problem.clearance_activation = job_.planner.collision_margin + 0.02;
+    }
+    const solvers::PathSolveResult r = solvers::solve_path(robot_, targets, so);
+    m["status"] = solvers::to_string(r.status);
+    m["stage2"] = so.run_stage2;
+    m["iterations"] = r.statistics.iterations;
+    m["stage1_cost"] = r.statistics.stage1_cost;
+    m["constraint_violation"] = std::isfinite(r.statistics.constraint_violation)
+                                    ? json(r.statistics.constraint_violation)
+                                    : json(nullptr);
     if (!r.ok()) {
-      throw StageFailure{PlanStatus::kInfeasible,
-                         r.message + " (the joint stage counts waypoints from 0 after "
-                                     "resampling; see the report)",
+      const PlanStatus status = r.status == solvers::PathSolveStatus::kInvalidPose
+                                    ? PlanStatus::kBadInput
+                                    : PlanStatus::kInfeasible;
+      throw StageFailure{status,
+                         r.message +
+                             " (waypoints count from 0 after the poses stage; see the "
+                             "report)",
                          r.failed_index};
     }
-    m["stage1_cost"] = r.cost;
-    m["max_speed_ratio"] = r.max_speed_ratio;
-    std::size_t rotated = 0;
+    // Margins of the solved path, for the report and the trajectory's diagnostics columns.
+    double min_wrist = std::numeric_limits<double>::infinity();
+    double max_position_error = 0.0;
+    double max_tilt = 0.0;
+    double min_joint_limit = std::numeric_limits<double>::infinity();
+    for (const solvers::WaypointMargins& w : r.margins) {
+      min_wrist = std::min(min_wrist, w.wrist);
+      max_position_error = std::max(max_position_error, w.position_error);
+      max_tilt = std::max(max_tilt, w.tilt);
+      min_joint_limit = std::min(min_joint_limit, w.joint_limit);
+    }
+    m["max_position_error_m"] = max_position_error;
+    m["max_tilt_rad"] = max_tilt;
+    m["min_wrist_sin_q5"] = min_wrist;
+    m["min_joint_limit_margin_rad"] = min_joint_limit;
+    traj_.extra_columns = {"pos_err", "tilt", "wrist", "joint_margin"};
     for (std::size_t k = 0; k < traj_.waypoints.size(); ++k) {
       Waypoint& w = traj_.waypoints[k];
       w.q = r.q[k];
-      if (r.free_z[k] != 0.0) {
-        Isometry3 X = targets[k];
-        X.rotate(Eigen::AngleAxisd(r.free_z[k], Vector3::UnitZ()));
-        w.pose_BT = pose_to_vector(X);
-        ++rotated;
-      }
+      // The pose actually reached (within the tolerances), so that the program and the check
+      // agree with the joints.
+      w.pose_BT = pose_to_vector(robot_.forward(r.q[k]) * X_FT_);
+      const solvers::WaypointMargins& mk = r.margins[k];
+      w.extra = {mk.position_error, mk.tilt, mk.wrist, mk.joint_limit};
     }
-    m["rotated_about_tool_z"] = rotated;
     m["solver"] = job_.planner.solver;
     if (job_.robot.home) add_home_moves();
+    return "ok";
+  }
+
+  /// Every waypoint's clearance, then every joint-linear segment between consecutive waypoints
+  /// (conservative advancement: a proven bound, not sampling).
+  std::string collision_stage(json& m) {
+    const std::size_t n = traj_.waypoints.size();
+    double min_margin = std::numeric_limits<double>::infinity();
+    std::size_t worst_index = 0;
+    std::string worst_pair;
+    traj_.extra_columns.push_back("clearance");
+    for (std::size_t k = 0; k < n; ++k) {
+      Waypoint& w = traj_.waypoints[k];
+      const solvers::CellClearance c = query_->query(*w.q);
+      if (!c.ok)
+        throw StageFailure{PlanStatus::kInternal,
+                           "waypoint " + std::to_string(k) + ": " + c.message, k};
+      w.extra.push_back(c.min_margin);
+      if (c.min_margin < min_margin) {
+        min_margin = c.min_margin;
+        worst_index = k;
+        worst_pair = c.worst.body_a + " vs " + c.worst.body_b;
+      }
+      if (c.min_margin < -1e-6) {
+        throw StageFailure{PlanStatus::kInfeasible,
+                           "waypoint " + std::to_string(k) + ": " + c.worst.body_a + " vs " +
+                               c.worst.body_b + " is " + std::to_string(c.min_margin * 1e3) +
+                               " mm inside its margin",
+                           k};
+      }
+      progress(0.5 * static_cast<double>(k + 1) / static_cast<double>(n));
+    }
+    int uncertain = 0;
+    for (std::size_t k = 1; k < n; ++k) {
+      const solvers::SegmentClearance c =
+          query_->check_segment(*traj_.waypoints[k - 1].q, *traj_.waypoints[k].q);
+      if (c.status == solvers::SegmentStatus::kViolation ||
+          c.status == solvers::SegmentStatus::kError) {
+        throw StageFailure{
+            PlanStatus::kInfeasible,
+            "segment " + std::to_string(k - 1) + "-" + std::to_string(k) + ": " + c.message, k};
+      }
+      if (c.status == solvers::SegmentStatus::kUncertain) ++uncertain;
+      progress(0.5 + 0.5 * static_cast<double>(k) / static_cast<double>(n));
+    }
+    m["bodies"] = request_.scene->bodies().size();
+    m["pairs"] = request_.scene->pairs().size();
+    m["margin_m"] = request_.scene->margin();
+    m["min_clearance_minus_margin_m"] = min_margin;
+    m["worst_waypoint"] = worst_index;
+    m["worst_pair"] = worst_pair;
+    m["segments_checked"] = n > 0 ? n - 1 : 0;
+    m["segments_uncertain"] = uncertain;
+    if (uncertain > 0) {
+      throw StageFailure{
+          PlanStatus::kInfeasible,
+          std::to_string(uncertain) + " segments could not be proven clear (treated as collisions)",
+          {}};
+    }
     return "ok";
   }
 
@@ -362,9 +463,10 @@ class Runner {
     const RetimeResult r = retime(traj_, o);
     m["status"] = to_string(r.status);
     if (!r.ok()) {
-      throw StageFailure{r.status == RetimeStatus::kInvalidInput ? PlanStatus::kBadInput
-                                                                 : PlanStatus::kInfeasible,
-                         r.message, {}};
+      throw StageFailure{
+          r.status == RetimeStatus::kInvalidInput ? PlanStatus::kBadInput : PlanStatus::kInfeasible,
+          r.message,
+          {}};
     }
     traj_ = r.trajectory;
     result.duration = r.stats.duration;
@@ -496,6 +598,7 @@ class Runner {
   std::string program_;
   double process_length_ = 0.0;
   std::string current_stage_ = "setup";
+  std::unique_ptr<solvers::CollisionQuery> query_;
   std::vector<PlanStageReport> stages_;
 };
 

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "urcam/core/clearance.hpp"
 #include "urcam/core/robot_model.hpp"
 #include "urcam/core/types.hpp"
 
@@ -33,10 +34,13 @@ enum class BranchChoiceStatus : std::uint8_t {
   /// Every waypoint has candidates, but no candidate of a waypoint can be reached from any
   /// reachable candidate of the previous one within the joint speed limits.
   kNoContinuousPath,
+  /// A waypoint has candidates inside the joint limits, but every one violates a clearance
+  /// margin of `BranchChoiceOptions::clearance`.
+  kNoClearance,
 };
 
 /// Name of a status: "ok", "unreachable", "invalid pose", "outside joint limits",
-/// "no continuous path".
+/// "no continuous path", "no clearance".
 [[nodiscard]] const char* to_string(BranchChoiceStatus status);
 
 /// Options of `choose_branches`. Every field is validated; a bad value throws.
@@ -76,6 +80,11 @@ struct BranchChoiceOptions {
   /// When given, the joint configuration the robot starts from: the first waypoint's candidate
   /// also pays sum_j w_j (q_0j - q_start_j)^2 (no speed test: the robot moves there first).
   std::optional<JointVector> q_start;
+  /// Optional clearance hook (not owned, one per thread): candidates whose
+  /// `min_margin(q) < 0` (a checked pair closer than its required margin) are dropped. A
+  /// waypoint whose candidates are all dropped fails with kNoClearance. Costs one query per
+  /// candidate (up to C per waypoint).
+  ClearanceEvaluator* clearance = nullptr;
 };
 
 /// Result of `choose_branches`. Never partial: on failure `q` and `free_z` are empty.

@@ -37,20 +37,20 @@ class JobFileError : public std::runtime_error {
 
 /// Kind of a job-file value.
 enum class JobValueKind : std::uint8_t {
-  kLength,     ///< m; "mm", "cm", "in" accepted
-  kAngle,      ///< rad; "deg" accepted
-  kSpeed,      ///< m/s; "mm/s", "m/min", ... accepted
-  kNumber,     ///< plain number
-  kInteger,    ///< whole number
-  kBool,       ///< true / false
-  kString,     ///< free text
-  kPath,       ///< file path, relative to the job file's folder
-  kEnum,       ///< one of `JobKey::choices`
-  kPose,       ///< [x, y, z, rx, ry, rz]: 3 lengths, then a rotation vector (angles)
-  kJoints,     ///< [q1 .. q6] angles
-  kJointRates, ///< [w1 .. w6] joint speeds (rad/s, "deg/s") or accelerations (rad/s^2, "deg/s^2")
-  kPoints,     ///< list of [x, y, z] lengths
-  kSize,       ///< [width, height] lengths
+  kLength,      ///< m; "mm", "cm", "in" accepted
+  kAngle,       ///< rad; "deg" accepted
+  kSpeed,       ///< m/s; "mm/s", "m/min", ... accepted
+  kNumber,      ///< plain number
+  kInteger,     ///< whole number
+  kBool,        ///< true / false
+  kString,      ///< free text
+  kPath,        ///< file path, relative to the job file's folder
+  kEnum,        ///< one of `JobKey::choices`
+  kPose,        ///< [x, y, z, rx, ry, rz]: 3 lengths, then a rotation vector (angles)
+  kJoints,      ///< [q1 .. q6] angles
+  kJointRates,  ///< [w1 .. w6] joint speeds (rad/s, "deg/s") or accelerations (rad/s^2, "deg/s^2")
+  kPoints,      ///< list of [x, y, z] lengths
+  kSize,        ///< [width, height] lengths
 };
 
 /// Name of a kind as used in messages and docs: "length", "angle", "pose", ...
@@ -99,22 +99,22 @@ struct JobPart {
 
 /// Path section.
 struct JobPath {
-  std::string source;             ///< image, surface or csv
-  std::filesystem::path image;    ///< source image
-  std::filesystem::path csv;      ///< source csv: Table 2 path
-  double width = 0.2;             ///< image: drawing area (m)
-  double height = 0.2;            ///< image: drawing area (m)
-  std::string plane = "table";    ///< image: table, paper or pose
+  std::string source;                    ///< image, surface or csv
+  std::filesystem::path image;           ///< source image
+  std::filesystem::path csv;             ///< source csv: Table 2 path
+  double width = 0.2;                    ///< image: drawing area (m)
+  double height = 0.2;                   ///< image: drawing area (m)
+  std::string plane = "table";           ///< image: table, paper or pose
   Vector6 plane_pose = Vector6::Zero();  ///< image: plane when plane == "pose"
-  double board_y = -0.3;          ///< image, plane paper: Base Y of the board (m)
-  std::string mode = "outline";   ///< image: outline or centerline
-  double tolerance = 0.2e-3;      ///< image: simplification tolerance (m)
-  std::int64_t max_waypoints = 0; ///< image: waypoint budget; 0 = none
-  double min_area = 0.0;          ///< image: smallest ink blob kept (m^2)
-  std::vector<Vector3> picks;     ///< surface: picked points in the part frame (m)
-  std::string method = "geodesic";  ///< surface: geodesic or plane
-  double step = 0.002;            ///< surface: waypoint spacing (m)
-  bool closed = false;            ///< surface: return to the first pick
+  double board_y = -0.3;                 ///< image, plane paper: Base Y of the board (m)
+  std::string mode = "outline";          ///< image: outline or centerline
+  double tolerance = 0.2e-3;             ///< image: simplification tolerance (m)
+  std::int64_t max_waypoints = 0;        ///< image: waypoint budget; 0 = none
+  double min_area = 0.0;                 ///< image: smallest ink blob kept (m^2)
+  std::vector<Vector3> picks;            ///< surface: picked points in the part frame (m)
+  std::string method = "geodesic";       ///< surface: geodesic or plane
+  double step = 0.002;                   ///< surface: waypoint spacing (m)
+  bool closed = false;                   ///< surface: return to the first pick
 };
 
 /// Process section.
@@ -132,14 +132,14 @@ struct JobProcess {
 
 /// Planner section.
 struct JobPlanner {
-  double position_tolerance = 0.0;  ///< m
-  double tilt_tolerance = 0.0;      ///< rad
-  double free_z = 0.0;              ///< rad, half-range of rotation about the tool axis
-  std::string solver = "ipopt";     ///< ipopt, nlopt-slsqp, none (stage 1 only)
-  std::int64_t max_iter = 200;      ///< solver iterations
-  std::string retime = "two-stage"; ///< none, two-stage
-  double collision_margin = 0.005;  ///< m
-  double max_step = 0.002;          ///< m, Cartesian subdivision before the joint stage
+  double position_tolerance = 0.0;   ///< m
+  double tilt_tolerance = 0.0;       ///< rad
+  double free_z = 0.0;               ///< rad, half-range of rotation about the tool axis
+  std::string solver = "ipopt";      ///< ipopt, nlopt-slsqp, none (stage 1 only)
+  std::int64_t max_iter = 200;       ///< solver iterations
+  std::string retime = "two-stage";  ///< none, two-stage
+  double collision_margin = 0.005;   ///< m
+  double max_step = 0.002;           ///< m, Cartesian subdivision before the joint stage
 };
 
 /// Output section.

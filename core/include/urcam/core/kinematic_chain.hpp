@@ -58,6 +58,16 @@ class KinematicChain {
   /// Jacobian from the link frames already in `ws` (after `forward(q, ws)`) without recomputing FK.
   void jacobian_from_workspace(const ChainWorkspace& ws, Matrix6& J_BT) const;
 
+  /// Translational Jacobian of a point rigidly attached to chain frame `frame` (-1 = base B,
+  /// i = 0..5 = link frame L_{i+1}, 6 = tip T, which moves with L6), from the link frames in `ws`
+  /// (after `forward(q, ws)`): column j is z_j x (p_B - o_j) for j <= the frame's last joint, 0
+  /// after it, with z_j, o_j the axis and origin of joint j+1 in B. `p_B` is the point's current
+  /// position in B (m); the result maps qdot (rad/s) to its velocity in B (m/s). Used for the
+  /// witness points of collision queries. O(6), no allocation. Throws std::invalid_argument for
+  /// a frame outside [-1, 6].
+  void point_jacobian(const ChainWorkspace& ws, int frame, const Vector3& p_B,
+                      Eigen::Matrix<double, 3, kNumJoints>& J_p) const;
+
   /// Fixed pose of joint frame i+1 in its parent, normalised so that the joint turns about z.
   [[nodiscard]] const Isometry3& joint_origin(int i) const { return X_PJ_[i]; }
   /// Fixed pose of the tip in the last link frame (normalised like `joint_origin`).

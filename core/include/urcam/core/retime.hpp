@@ -37,9 +37,13 @@ struct RetimeOptions {
   JointVector max_velocity = JointVector::Constant(3.14159265358979323846);
   /// Joint acceleration limits (rad/s^2). Default kDefaultJointAcceleration (15 rad/s^2).
   JointVector max_acceleration = JointVector::Constant(kDefaultJointAcceleration);
-  /// Optional TCP speed limit (m/s); needs `robot`. The TCP is `tcp` (URScript pose x, y, z,
-  /// rx, ry, rz, in the flange frame). Enforced on the linear speed of the TCP point; checked at
-  /// the grid's sample points and at 1 kHz (not in closed form).
+  /// Optional process speed V (m/s); needs `robot`. The TCP is `tcp` (URScript pose x, y, z,
+  /// rx, ry, rz, in the flange frame). The linear TCP speed |v_TCP(q'(s))| sdot is kept <= V
+  /// everywhere (a velocity-type cap on b = sdot^2), and because the time law is time-optimal it
+  /// equals V wherever the joint limits allow. On process segments (see `process_speed_tolerance`)
+  /// every place where it falls below V is reported in `RetimeResult::speed_shortfalls`. The cap
+  /// is enforced at the grid's sample points, checked per interval by sampling plus golden
+  /// section, and sampled at 1 kHz on the output (not proven in closed form).
   std::optional<double> max_tcp_speed;
   /// Robot used for the TCP speed (forward kinematics, Jacobian). Not owned; must outlive the call.
   const RobotModel* robot = nullptr;
@@ -53,12 +57,21 @@ struct RetimeOptions {
   double end_path_speed = 0.0;
   /// Knot spacing of the spline. Default kUniform.
   KnotSpacing knots = KnotSpacing::kUniform;
-  /// Consecutive waypoints whose joints all differ by at most this (rad) are one point of the
-  /// path: they get the same time (a robot that is told to stay where it is needs no time).
-  /// Default 1e-12.
+  /// Consecutive waypoints whose joints all differ by at most this (rad) are a repeated point: the
+  /// path is invalid input ("waypoints 3 and 4 are the same point ..."), because a path
+  /// parameter that does not move the robot has no time law. Default 1e-12, range >= 0.
   double duplicate_tolerance = 1e-12;
+  /// With `max_tcp_speed`: a process segment (the segment into a waypoint whose `process` flag is
+  /// true; every segment when no waypoint has the flag) is short of the process speed where the
+  /// TCP speed sampled at 1 kHz is below V (1 - this). Dimensionless, default 1e-6, range [0, 1).
+  double process_speed_tolerance = 1e-6;
+  /// Optional joint jerk limits (rad/s^3). `retime` does not enforce them (its time law has
+  /// piecewise-constant sddot) but reports `max_jerk_ratio_1khz`; the jerk-limited retiming is
+  /// urcam::solvers::retime_with_jerk (Ipopt). Each > 0 when given.
+  std::optional<JointVector> max_jerk;
   /// When > 0, also fill `RetimeResult::samples` with the trajectory sampled every this many
-  /// seconds (servoj rows with q and t; the last row at the final time). Default 0 (none).
+  /// seconds (servoj rows with q and t, all on the period grid; the last row at the first multiple
+  /// of the period at or after the end, at the final joints). Default 0 (none).
   double sample_period = 0.0;
 };
 
@@ -74,11 +87,10 @@ enum class RetimeStatus {
 
 /// Figures of a retiming.
 struct RetimeStats {
-  double duration = 0.0;            ///< s, t of the last waypoint
-  std::size_t grid_intervals = 0;   ///< N actually used
-  std::size_t waypoints = 0;        ///< input waypoints
-  std::size_t duplicates = 0;       ///< waypoints merged with their predecessor
-  int tightening_passes = 0;        ///< forward-backward passes run (1 = no tightening needed)
+  double duration = 0.0;           ///< s, t of the last waypoint
+  std::size_t grid_intervals = 0;  ///< N actually used
+  std::size_t waypoints = 0;       ///< input waypoints
+  int tightening_passes = 0;       ///< forward-backward passes run (1 = no tightening needed)
   /// Largest |qdot_j| / vmax_j, |qddot_j| / amax_j over all joints, in closed form over every grid
   /// interval (the guarantee) and sampled at 1 kHz (t = 0, 1 ms, ..., and the end).
   double max_velocity_ratio = 0.0;
@@ -87,6 +99,20 @@ struct RetimeStats {
   double max_acceleration_ratio_1khz = 0.0;
   /// Largest TCP speed / max_tcp_speed sampled at 1 kHz (0 without a TCP speed limit).
   double max_tcp_speed_ratio_1khz = 0.0;
+  /// With `max_jerk`: largest |qddot_j(t_k+1) - qddot_j(t_k)| / (t_k+1 - t_k) / jmax_j over the
+  /// 1 kHz samples (the jerk a 1 kHz servo loop sees), else 0.
+  double max_jerk_ratio_1khz = 0.0;
+};
+
+/// A run of consecutive process segments where the TCP speed is below the process speed (beyond
+/// `process_speed_tolerance`): at rest ends (the TCP must accelerate) and where the joint limits
+/// bind, e.g. around a sharp corner.
+struct SpeedShortfall {
+  std::size_t first_waypoint = 0;  ///< 0-based index of the waypoint that starts the range
+  std::size_t last_waypoint = 0;   ///< 0-based index of the waypoint that ends the range
+  double start_time = 0.0;         ///< s, first 1 kHz sample below the process speed
+  double end_time = 0.0;           ///< s, last such sample
+  double min_speed = 0.0;          ///< m/s, the lowest TCP speed sampled in the range
 };
 
 /// Result of `retime`.
@@ -101,6 +127,9 @@ struct [[nodiscard]] RetimeResult {
   Trajectory trajectory;
   /// The timed path sampled every `sample_period` s (servoj rows), when asked for.
   Trajectory samples;
+  /// With `max_tcp_speed`: where the process speed is not held, in path order (empty when it is
+  /// held on every process segment).
+  std::vector<SpeedShortfall> speed_shortfalls;
   /// The grid: s_i (i = 0..N) and b_i = sdot(s_i)^2 (1/s^2), for inspection and tests.
   std::vector<double> grid_s;
   std::vector<double> grid_b;
@@ -109,9 +138,17 @@ struct [[nodiscard]] RetimeResult {
 };
 
 /// Retimes the joint path through `path`'s waypoints (every waypoint needs joints `q`). O(N + n)
-/// time and memory per forward-backward pass, a few passes (see docs/retime.md); never prints, never
-/// throws on bad numbers (status kInvalidInput instead).
+/// time and memory per forward-backward pass, a few passes (see docs/retime.md); never prints,
+/// never throws on bad numbers (status kInvalidInput instead).
 RetimeResult retime(const Trajectory& path, const RetimeOptions& options = {});
+
+/// Times the same path with a given profile b_i = sdot(s_i)^2 on the uniform grid s_i = i / N
+/// (size N + 1, > 0 inside, >= 0 at the ends) instead of computing one: constant sddot on every
+/// interval, the closed-form and 1 kHz figures, waypoint times and samples as `retime`. The
+/// profile is checked, not corrected: the stats say whether it holds the limits. For solvers
+/// that compute b themselves (urcam::solvers::retime_with_jerk). O(N + n).
+RetimeResult retime_with_profile(const Trajectory& path, const RetimeOptions& options,
+                                 const std::vector<double>& grid_b);
 
 /// The C2 cubic spline q(s) through waypoints q_k at knots s_k with clamped ends q'(s_0) =
 /// q'(s_end) = 0, per joint (as scipy CubicSpline(bc_type="clamped")). Exposed for tests and for
@@ -139,5 +176,9 @@ class JointSpline {
   // Per piece k: q(s) = a + b u + c u^2 + d u^3, u = s - s_k.
   std::vector<JointVector> a_, b_, c_, d_;
 };
+
+/// The spline q(s) that `retime` times for `path` (every waypoint with joints, >= 2 waypoints,
+/// no repeated points; throws std::invalid_argument "expected X, got Y" otherwise). O(n).
+[[nodiscard]] JointSpline retime_path_spline(const Trajectory& path, KnotSpacing knots);
 
 }  // namespace urcam

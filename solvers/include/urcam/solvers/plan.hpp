@@ -6,14 +6,16 @@
 ///
 /// Stages, in order: path source (image, surface picks, or a CSV of TCP poses) → process poses
 /// (standoff, approach / retract along tool −Z) → joint path (stage 1 branch choice, then the
-/// whole-path NLP unless `planner.solver: none`) → retiming at the process speed (unless
-/// `planner.retime: none`) → URScript → `check_urscript` replay against the trajectory.
+/// whole-path NLP unless `planner.solver: none`) → collisions (when a scene is given) → retiming at
+/// the process speed (unless `planner.retime: none`) → URScript → `check_urscript` replay against
+/// the trajectory.
 ///
 /// It lives in urcam::solvers because it drives the NLP back-ends; it includes no URDF code
 /// (the caller loads the robot).
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -24,6 +26,10 @@
 #include "urcam/core/trajectory.hpp"
 
 namespace urcam {
+
+namespace solvers {
+class CollisionScene;
+}  // namespace solvers
 
 /// Called as stages progress: the stage name ("path", "joint path", "retime", "script",
 /// "check") and the fraction done of that stage in [0, 1]. Must not throw.
@@ -39,6 +45,12 @@ struct PlanRequest {
   PlanProgress progress;
   /// Version string written into the report ("urcam 0.3.0").
   std::string version;
+  /// The cell for collision checking (robot links, tool, part), built by the caller from the
+  /// job's tool.geometry, part and planner.collision_margin; null: no collision checks. With a
+  /// scene, stage 1 rejects colliding IK candidates, the NLP keeps the margin at every
+  /// waypoint, and the collision stage checks every waypoint and every joint-linear segment
+  /// between them (no tunnelling, see docs/collision.md).
+  std::shared_ptr<const solvers::CollisionScene> scene;
 };
 
 /// Outcome of `plan_job`, mapped to `urcam plan`'s exit codes (0, 2, 3, 4).
@@ -54,9 +66,9 @@ enum class PlanStatus : std::uint8_t {
 
 /// Figures of one stage, in the report.
 struct PlanStageReport {
-  std::string name;     ///< "path", "joint path", "retime", "script", "check"
-  std::string status;   ///< stage's own status name ("ok", "unreachable", ...)
-  double seconds = 0.0; ///< wall time of the stage
+  std::string name;      ///< "path", "joint path", "retime", "script", "check"
+  std::string status;    ///< stage's own status name ("ok", "unreachable", ...)
+  double seconds = 0.0;  ///< wall time of the stage
   /// Stage metrics as a JSON object text (deterministic key order), e.g. {"waypoints": 455}.
   std::string metrics_json;
 };
@@ -103,7 +115,6 @@ struct PlanReportOptions {
 /// Runs the pipeline. Never prints and never writes files; throws std::invalid_argument only
 /// for misuse (null job or robot). Every stage failure is a status with the stage, the
 /// waypoint index and the reason. Deterministic.
-[[nodiscard]] PlanResult plan_job(const PlanRequest& request,
-                                  const PlanReportOptions& report = {});
+[[nodiscard]] PlanResult plan_job(const PlanRequest& request, const PlanReportOptions& report = {});
 
 }  // namespace urcam

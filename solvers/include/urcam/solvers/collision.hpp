@@ -1,0 +1,243 @@
+#pragma once
+/// @file
+/// The collision model of a robot cell (issue 7): robot links, a tool on the flange, the part, a
+/// table and obstacles, checked with FCL 0.7. See docs/collision.md for the cell model, the
+/// defaults, the allowed pairs and the guarantees.
+///
+/// `CollisionScene` is immutable (built once, shared read-only between threads); each thread
+/// queries it through its own `CollisionQuery`, which implements the solver's
+/// `urcam::ClearanceEvaluator` hook. No FCL type appears in this header.
+///
+/// Frames: B = robot Base (as `RobotModel`), T = flange (chain tip, tool0), C = TCP, P = part.
+/// Units: metres, radians.
+
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "urcam/core/clearance.hpp"
+#include "urcam/core/mesh.hpp"
+#include "urcam/core/robot_model.hpp"
+#include "urcam/core/types.hpp"
+
+namespace urcam::solvers {
+
+/// A scene that cannot be built (a missing or unreadable link mesh, an unknown body name in an
+/// allowed pair, a bad shape). `what()` names the file or the item and the reason.
+class CollisionSceneError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// One convex primitive or triangle mesh rigidly attached to a frame F (the flange for the tool,
+/// Base for obstacles).
+struct ShapeSpec {
+  enum class Kind {
+    kSphere,    ///< `radius`, centred at the shape origin
+    kBox,       ///< edge lengths `size`, centred at the shape origin
+    kCylinder,  ///< `radius`, `length` along the shape's z, centred (as URDF and FCL)
+    kCone,      ///< truncated cone: `radius` at z = −length/2, `radius_top` at z = +length/2
+    kCapsule,   ///< `radius` around the segment z ∈ [−length/2, length/2] (total length + 2r)
+    kMesh,      ///< `mesh` (vertices in the shape frame, m)
+  };
+  Kind kind = Kind::kSphere;
+  double radius = 0.0;                       ///< m, see Kind
+  double radius_top = 0.0;                   ///< m, kCone only
+  double length = 0.0;                       ///< m, see Kind
+  Vector3 size = Vector3::Zero();            ///< m, kBox
+  std::shared_ptr<const TriangleMesh> mesh;  ///< kMesh
+  Isometry3 X_FS = Isometry3::Identity();    ///< pose of the shape in F
+  /// What the user wrote (e.g. "--tool cylinder:10mm,120mm"), for messages.
+  std::string source;
+};
+
+/// The tool on the flange: its geometry, its TCP and the part of it that may touch the part.
+struct ToolSpec {
+  /// Shapes in the flange frame T. Empty: no tool body.
+  std::vector<ShapeSpec> shapes;
+  /// Pose of the TCP C in the flange frame T; independent of the geometry.
+  Isometry3 X_TC = Isometry3::Identity();
+  /// Length (m, ≥ 0) near the TCP that may touch the part: every tool shape, or the piece of a
+  /// cylinder / box / cone cut at the flange-z plane z_C − tip_allowance, that lies in
+  /// z ≥ z_C − tip_allowance (z_C = TCP z in T) forms the body "tool_tip", which is not checked
+  /// against the part (it is against everything else). Spheres, capsules and meshes that cross
+  /// the plane stay whole in "tool" (conservative). Default 0: the whole tool keeps the margin.
+  double tip_allowance = 0.0;
+};
+
+/// A fixed obstacle of the cell.
+struct ObstacleSpec {
+  std::string name;  ///< body name, e.g. "obstacle_1"; unique in the scene
+  ShapeSpec shape;   ///< X_FS = pose in Base
+};
+
+/// Bounding-volume type of the FCL meshes (links, tool and obstacle meshes, the part).
+enum class BvhKind {
+  kObbRss,  ///< OBB + RSS (default: fastest in bench_collision, see docs/collision.md)
+  kRss,     ///< rectangle swept spheres
+  kKios,    ///< kIOS
+};
+
+/// Everything in a cell besides the robot.
+struct CollisionSceneSpec {
+  ToolSpec tool;
+  /// The part (vertices in P, m); null: no part.
+  std::shared_ptr<const TriangleMesh> part;
+  /// Pose of the part frame P in Base.
+  Isometry3 X_BP = Isometry3::Identity();
+  /// Table: the half space z ≤ table_z of Base, modelled as a 20 m × 20 m × 1 m box centred
+  /// under the Base origin with its top face at table_z. Empty (default): no table.
+  std::optional<double> table_z;
+  std::vector<ObstacleSpec> obstacles;
+  /// Extra pairs never checked, by body name (order irrelevant), e.g. {"tool", "table"}. The
+  /// defaults always apply: bodies on the same rigid frame, adjacent links (frames i and i+1,
+  /// Base and the first link), the tool with the last link, "tool_tip" with "part", and all
+  /// static pairs (part, table, obstacles, links on Base). Unknown names are an error.
+  std::vector<std::pair<std::string, std::string>> allowed_pairs;
+  /// Clearance every checked pair must keep (m, ≥ 0). Default 0: only contact is a violation.
+  double margin = 0.0;
+  /// Clearance link–link pairs must keep (m, ≥ 0). Default 0: the UR arms' own housings pass
+  /// within ~11 mm of each other in ordinary poses (upper arm and base), so the global margin
+  /// would flag them everywhere; the tool against the links keeps `margin`.
+  double self_margin = 0.0;
+  /// Check non-adjacent robot links (and the tool) against each other. Default true.
+  bool self_collision = true;
+  BvhKind bvh = BvhKind::kObbRss;
+};
+
+/// One body of the scene as seen from outside.
+struct BodyInfo {
+  std::string name;  ///< link name, "tool", "tool_tip", "part", "table" or the obstacle name
+  /// Chain frame it moves with: −1 static (Base), 0..5 link frames L1..L6 (the tool: 5).
+  int frame = -1;
+  int shapes = 0;             ///< FCL objects it consists of
+  std::size_t triangles = 0;  ///< triangles of its meshes
+  /// Bounding radius about its frame origin (m): no point of the body is farther.
+  double radius = 0.0;
+};
+
+/// The immutable collision model. Build with `CollisionScene::build`; query with
+/// `CollisionQuery` (one per thread). Holds FCL geometry behind an opaque pointer.
+class CollisionScene {
+ public:
+  /// Builds the scene: the robot's collision geometry (`RobotModel::collision`, meshes read as
+  /// metres STL with the URDF scale), the tool, part, table and obstacles, and the checked pairs.
+  /// Throws CollisionSceneError naming the file for a missing / unreadable link mesh, naming the
+  /// pair for unknown body names in `allowed_pairs`, naming the shape's `source` for bad
+  /// dimensions (not finite or ≤ 0) or empty meshes, and for a negative margin or tip allowance.
+  [[nodiscard]] static std::shared_ptr<const CollisionScene> build(const RobotModel& robot,
+                                                                   const CollisionSceneSpec& spec);
+
+  ~CollisionScene();
+  CollisionScene(const CollisionScene&) = delete;
+  CollisionScene& operator=(const CollisionScene&) = delete;
+
+  /// The bodies, in a fixed order (links in URDF order, tool, tool_tip, part, table, obstacles).
+  [[nodiscard]] const std::vector<BodyInfo>& bodies() const;
+  /// The checked pairs as (index a, index b) into `bodies()`; a is the moving body (the one on
+  /// the later chain frame), b the other. Fixed order.
+  [[nodiscard]] const std::vector<std::pair<int, int>>& pairs() const;
+  /// The global margin (m).
+  [[nodiscard]] double margin() const;
+  /// The robot's kinematic chain (a copy; the scene does not refer to the RobotModel).
+  [[nodiscard]] const KinematicChain& chain() const;
+
+  struct Impl;
+  /// Internal representation, for CollisionQuery.
+  [[nodiscard]] const Impl& impl() const { return *impl_; }
+
+ private:
+  explicit CollisionScene(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The whole-cell result at one configuration.
+struct CellClearance {
+  /// False when a pair could not be evaluated (FCL has no algorithm for it); `message` says
+  /// which. Never read as "no collision".
+  bool ok = true;
+  std::string message;
+  /// Some pair's bodies touch or overlap (distance ≤ 0).
+  bool collision = false;
+  /// Smallest (distance − required) over all pairs (m); +infinity when there are no pairs.
+  double min_margin = 0.0;
+  /// The pair attaining min_margin, with witness points and gradient.
+  ClearanceWitness worst;
+  /// Largest penetration depth over the overlapping pairs (m, ≥ 0): exact (EPA) for two
+  /// primitives, FCL's largest per-contact depth when a mesh is involved.
+  double penetration_depth = 0.0;
+  /// Pairs evaluated with FCL (after the bounding-box pre-filter).
+  int fcl_queries = 0;
+};
+
+/// Options of the segment (motion) check.
+struct SegmentCheckOptions {
+  /// Certification slack (m, > 0): a segment is certified when every pair provably keeps
+  /// (required − tolerance) everywhere on it. Default 1e-4 m.
+  double tolerance = 1e-4;
+  /// Bisection depth limit: segments are split at most this many times (2^depth pieces) per
+  /// pair before the check gives up and reports kUncertain. Default 30.
+  int max_depth = 30;
+};
+
+/// Outcome of a segment check.
+enum class SegmentStatus {
+  kClear,      ///< every pair keeps ≥ required − tolerance along the whole segment (proven)
+  kViolation,  ///< a configuration on the segment violates a pair's margin (found by sampling)
+  kUncertain,  ///< neither proven nor refuted within max_depth (treat as a violation)
+  kError,      ///< a pair could not be evaluated
+};
+
+/// The joint-linear motion q(s) = q0 + s (q1 − q0), s ∈ [0, 1], checked by conservative
+/// advancement (see docs/collision.md).
+struct SegmentClearance {
+  SegmentStatus status = SegmentStatus::kClear;
+  std::string message;
+  /// Where the worst sampled configuration was (s in [0, 1]) and its witness (the violating one
+  /// for kViolation).
+  double s = 0.0;
+  double min_margin = 0.0;
+  ClearanceWitness worst;
+  int evaluations = 0;  ///< pair distance evaluations spent
+};
+
+/// Per-thread query state over one scene. Not thread-safe; cheap to create (copies FCL object
+/// handles, not geometry). `evaluate`/`min_margin` implement urcam::ClearanceEvaluator.
+class CollisionQuery final : public ClearanceEvaluator {
+ public:
+  explicit CollisionQuery(std::shared_ptr<const CollisionScene> scene);
+  ~CollisionQuery() override;
+  CollisionQuery(const CollisionQuery&) = delete;
+  CollisionQuery& operator=(const CollisionQuery&) = delete;
+
+  /// Appends one witness per checked pair whose distance is below `activation` (m), body pairs
+  /// reduced to their closest shape pair, with gradient_q = n·(J_b(p_b) − J_a(p_a)) from the
+  /// witness points (n: unit normal from a to b). Returns false (and appends nothing for that
+  /// pair) when a pair cannot be evaluated. Deterministic order (scene pair order).
+  bool evaluate(const JointVector& q, double activation,
+                std::vector<ClearanceWitness>& out) override;
+
+  /// Smallest (distance − required) at q (m); `worst` receives the pair. Returns −infinity when
+  /// a pair cannot be evaluated (so a caller can never read it as clear).
+  double min_margin(const JointVector& q, ClearanceWitness* worst) override;
+
+  /// Everything about configuration q: min margin, worst pair, collision, penetration depth.
+  [[nodiscard]] CellClearance query(const JointVector& q);
+
+  /// Checks the joint-linear segment q0 → q1 (both ends included).
+  [[nodiscard]] SegmentClearance check_segment(const JointVector& q0, const JointVector& q1,
+                                               const SegmentCheckOptions& options = {});
+
+  [[nodiscard]] const CollisionScene& scene() const { return *scene_; }
+
+  struct State;
+
+ private:
+  std::shared_ptr<const CollisionScene> scene_;
+  std::unique_ptr<State> state_;
+};
+
+}  // namespace urcam::solvers

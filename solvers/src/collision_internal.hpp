@@ -1,0 +1,55 @@
+#pragma once
+// Private representation of urcam::solvers::CollisionScene (FCL types live only here and in the
+// collision*.cpp files).
+
+#include <fcl/fcl.h>
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "urcam/core/kinematic_chain.hpp"
+#include "urcam/solvers/collision.hpp"
+
+namespace urcam::solvers {
+
+/// One FCL geometry rigidly attached to its body's frame.
+struct CollisionPiece {
+  std::shared_ptr<const fcl::CollisionGeometryd> geometry;
+  bool is_bvh = false;
+  int body = -1;
+  /// Pose of the geometry in its body frame (for the tool: already composed with X_L6T).
+  Isometry3 X_FS = Isometry3::Identity();
+  /// Local AABB of the geometry (centre and half extents), copied out of FCL at build time so
+  /// that queries never touch FCL's mutable AABB members.
+  Vector3 aabb_center = Vector3::Zero();
+  Vector3 aabb_half = Vector3::Zero();
+};
+
+struct CollisionBody {
+  BodyInfo info;
+  bool robot = false;  // a link or the tool (takes part in self-collision)
+  std::vector<int> pieces;
+  /// reach[j]: bound on the distance of any point of the body from joint j+1's axis (m), for
+  /// the motion bound of the segment check; 0 for joints after the body's frame.
+  std::array<double, kNumJoints> reach{};
+};
+
+struct CollisionPairInfo {
+  int a = -1;
+  int b = -1;
+  double required = 0.0;
+};
+
+struct CollisionScene::Impl {
+  KinematicChain chain;
+  std::vector<CollisionBody> bodies;
+  std::vector<BodyInfo> infos;
+  std::vector<CollisionPiece> pieces;
+  std::vector<CollisionPairInfo> pair_info;
+  std::vector<std::pair<int, int>> pairs;
+  double margin = 0.0;
+};
+
+}  // namespace urcam::solvers

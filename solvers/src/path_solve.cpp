@@ -1,0 +1,348 @@
+// solve_path: stage 1 (choose_branches) then stage 2 (PathProblem through a back-end), the
+// independent check of the result and the statuses.
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "urcam/solvers/path_problem.hpp"
+
+namespace urcam::solvers {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+std::string num(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 3);
+  return std::string(buf, r.ptr);
+}
+
+double seconds_between(std::chrono::steady_clock::time_point a,
+                       std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+[[noreturn]] void misuse(const std::string& what, const std::string& got) {
+  std::string m = "solve_path: expected ";
+  m.append(what).append(", got ").append(got);
+  throw std::invalid_argument(m);
+}
+
+PathSolveStatus from_stage1(BranchChoiceStatus s) {
+  switch (s) {
+    case BranchChoiceStatus::kOk:
+      return PathSolveStatus::kSolved;
+    case BranchChoiceStatus::kInvalidPose:
+      return PathSolveStatus::kInvalidPose;
+    case BranchChoiceStatus::kOutsideJointLimits:
+      return PathSolveStatus::kJointLimits;
+    case BranchChoiceStatus::kUnreachable:
+    case BranchChoiceStatus::kNoContinuousPath:
+    case BranchChoiceStatus::kNoClearance:
+      return PathSolveStatus::kInfeasibleWaypoint;
+  }
+  return PathSolveStatus::kSolverFailure;
+}
+
+/// Pulls an unreachable target towards the shoulder (a point on axis 1 at the height of axis 2)
+/// by up to `tolerance`, for stage 1 only: a target just outside the reach sphere becomes
+/// reachable, and stage 2 then meets the original target within the tolerance. Returns false if
+/// no pulled position is reachable.
+bool relax_target(const RobotModel& model, const Isometry3& X_FT, double tolerance, Isometry3& X) {
+  ChainWorkspace ws;
+  model.chain().forward(JointVector::Zero(), ws);
+  const Vector3 o1 = ws.X_BL[0].translation();
+  const Vector3 z1 = ws.X_BL[0].linear().col(2);
+  const Vector3 o2 = ws.X_BL[1].translation();
+  const Vector3 c = o1 + z1 * z1.dot(o2 - o1);
+  const Vector3 d = X.translation() - c;
+  if (!(d.norm() > 0.0)) return false;
+  const Vector3 u = d.normalized();
+  for (double f : {0.25, 0.5, 0.75, 0.95}) {
+    Isometry3 Y = X;
+    Y.translation() -= f * tolerance * u;
+    if (model.inverse_tcp(Y, X_FT).ok()) {
+      X = Y;
+      return true;
+    }
+  }
+  return false;
+}
+
+/// First waypoint that misses a tolerance, with the reason; -1 when all pass.
+int first_violation(const std::vector<WaypointMargins>& m, const PathProblemOptions& po,
+                    double slack, std::string& why) {
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    const WaypointMargins& w = m[k];
+    std::string r;
+    if (!(w.position_error <= po.position_tolerance + slack)) {
+      r = "position error " + num(w.position_error) + " m > tolerance " +
+          num(po.position_tolerance) + " m";
+    } else if (!(w.tilt <= po.tilt_tolerance + slack)) {
+      r = "tool-axis tilt " + num(w.tilt) + " rad > tolerance " + num(po.tilt_tolerance) + " rad";
+    } else if (po.free_z_range < kPi && !(std::abs(w.z_rotation) <= po.free_z_range + slack)) {
+      r = "rotation about tool Z " + num(w.z_rotation) + " rad > range " + num(po.free_z_range) +
+          " rad";
+    } else if (!(w.joint_limit >= -slack)) {
+      r = "joint limit exceeded by " + num(-w.joint_limit) + " rad";
+    } else if (!(w.speed_ratio <= 1.0 + 1e-6)) {
+      r = "joint step " + num(w.speed_ratio) + " x the speed limit";
+    } else if (po.clearance != nullptr && !(w.clearance >= -slack)) {
+      r = "clearance margin missed by " + num(-w.clearance) + " m";
+    }
+    if (!r.empty()) {
+      why = "waypoint " + std::to_string(k) + ": " + r;
+      return static_cast<int>(k);
+    }
+  }
+  return -1;
+}
+
+int first_singular(const std::vector<WaypointMargins>& m, double threshold, std::string& why) {
+  if (!(threshold > 0.0)) return -1;
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    const WaypointMargins& w = m[k];
+    const char* which = nullptr;
+    double v = 0.0;
+    if (w.wrist < threshold) {
+      which = "wrist singularity: |sin q5| = ";
+      v = w.wrist;
+    } else if (w.elbow < threshold) {
+      which = "elbow singularity: |sin q3| = ";
+      v = w.elbow;
+    } else if (w.shoulder < threshold) {
+      which = "shoulder singularity: wrist point distance from the plane of axes 1-2 = ";
+      v = w.shoulder;
+    }
+    if (which != nullptr) {
+      why = "waypoint " + std::to_string(k) + ": " + which + num(v) + " < " + num(threshold);
+      return static_cast<int>(k);
+    }
+  }
+  return -1;
+}
+
+struct Stage2 {
+  PathSolveStatus status = PathSolveStatus::kSolved;
+  std::string message;
+  int failed = -1;
+  std::vector<JointVector> q;
+  std::vector<WaypointMargins> margins;
+};
+
+Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets,
+                  const std::vector<JointVector>& q_warm, const PathSolveOptions& o,
+                  const PathProblemOptions& po, PathSolveStatistics& stats) {
+  Stage2 out;
+  const std::size_t n = targets.size();
+  std::vector<double> dt;
+  for (std::size_t k = 0; k + 1 < n; ++k)
+    dt.push_back(step_time(targets[k], targets[k + 1], o.stage1));
+  if (n < 2 || !o.run_stage2) {
+    // Nothing to optimise: a single waypoint (or stage 1 only) keeps the stage-1 joints. A
+    // single-waypoint problem still gets measured.
+    out.q = q_warm;
+    std::vector<Isometry3> t2 = targets;
+    std::vector<JointVector> q2 = q_warm;
+    if (n < 2) {
+      t2.push_back(targets[0]);
+      q2.push_back(q_warm[0]);
+      dt.push_back(1.0);
+    }
+    PathProblem measure(model, t2, q2, dt, po, false);
+    out.margins = measure.margins(q_warm);
+    return out;
+  }
+  const bool exact = o.hessian != HessianMode::kLimitedMemory;
+  PathProblem problem(model, targets, q_warm, dt, po, exact);
+  stats.variables = problem.num_variables();
+  stats.constraints = problem.num_constraints();
+  stats.jacobian_nonzeros =
+      6 * static_cast<int>(n) * problem.rows_per_waypoint() + 12 * (static_cast<int>(n) - 1);
+  stats.hessian_nonzeros = exact ? 33 * static_cast<int>(n) - 18 : 0;
+
+  SolverOptions so;
+  so.tolerance = o.tolerance;
+  so.constraint_tolerance = o.constraint_tolerance;
+  so.max_iterations = o.max_iterations;
+  so.print_level = o.print_level;
+  so.hessian = exact ? HessianMode::kExact : HessianMode::kLimitedMemory;
+  if (o.solver == "ipopt") {
+    // The warm start is feasible and close to the optimum: keep it where it is instead of
+    // pushing it 1 % into the interior of every bound, and start with a small barrier.
+    so.number_options["bound_push"] = 1e-8;
+    so.number_options["bound_frac"] = 1e-8;
+    so.number_options["slack_bound_push"] = 1e-8;
+    so.number_options["slack_bound_frac"] = 1e-8;
+    so.number_options["mu_init"] = 1e-6;
+    // Exact bounds: the default relaxation (1e-8 relative) lets a tilt cone cos(tol) be missed
+    // by 1e-8 / sin(tol) rad, beyond what the check accepts.
+    so.number_options["bound_relax_factor"] = 0.0;
+    so.number_options["acceptable_tol"] = 1e-6;
+    so.string_options["mu_strategy"] = "adaptive";
+    // MUMPS: approximate minimum degree keeps the banded KKT system's fronts small (2.8x
+    // faster than the default ordering at N = 1000); a 100 % workspace margin instead of 1000 %
+    // saves clearing memory that is never used (MUMPS grows it itself when short).
+    so.int_options["mumps_pivot_order"] = 0;
+    so.int_options["mumps_mem_percent"] = 100;
+  }
+  const std::unique_ptr<NlpSolver> solver = make_solver(o.solver);
+  const SolveResult r = solver->solve(problem, so);
+  stats.iterations = r.iterations;
+  stats.objective = r.objective;
+  stats.constraint_violation = r.constraint_violation;
+  stats.solver_status = std::string(to_string(r.status));
+  stats.solver_message = r.message;
+
+  out.q.resize(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    out.q[k] = r.x.segment<6>(6 * static_cast<Eigen::Index>(k));
+  }
+  out.margins = problem.margins(out.q);
+  std::string why;
+  const int bad = first_violation(out.margins, po, o.check_slack, why);
+  if (!succeeded(r.status)) {
+    out.status = (r.status == SolveStatus::kMaxIterations || r.status == SolveStatus::kMaxTime)
+                     ? PathSolveStatus::kIterationLimit
+                     : PathSolveStatus::kSolverFailure;
+    out.failed = bad;
+    out.message =
+        bad >= 0 ? why + " (" + r.message + ")" : "stage 2 did not converge: " + r.message;
+    return out;
+  }
+  if (bad >= 0) {
+    out.status = PathSolveStatus::kSolverFailure;
+    out.failed = bad;
+    out.message = why + " after the solver reported success (" + r.message + ")";
+    return out;
+  }
+  const int sing = first_singular(out.margins, o.singular_threshold, why);
+  if (sing >= 0) {
+    out.status = PathSolveStatus::kSingular;
+    out.failed = sing;
+    out.message = why;
+  }
+  return out;
+}
+
+}  // namespace
+
+const char* to_string(PathSolveStatus status) {
+  switch (status) {
+    case PathSolveStatus::kSolved:
+      return "solved";
+    case PathSolveStatus::kInfeasibleWaypoint:
+      return "infeasible waypoint";
+    case PathSolveStatus::kInvalidPose:
+      return "invalid pose";
+    case PathSolveStatus::kJointLimits:
+      return "joint limits";
+    case PathSolveStatus::kSingular:
+      return "singular";
+    case PathSolveStatus::kSolverFailure:
+      return "solver failure";
+    case PathSolveStatus::kIterationLimit:
+      return "iteration limit";
+  }
+  return "unknown";
+}
+
+PathSolveResult solve_path(const RobotModel& model, const std::vector<Isometry3>& targets,
+                           const PathSolveOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (targets.empty()) misuse("at least one target", "0");
+  const std::vector<std::string>& names = solver_names();
+  if (std::find(names.begin(), names.end(), options.solver) == names.end()) {
+    misuse("a solver name of solver_names()", "'" + options.solver + "'");
+  }
+  if (options.max_iterations < 1)
+    misuse("max_iterations >= 1", std::to_string(options.max_iterations));
+  if (!(options.check_slack > 0.0)) misuse("check_slack > 0", num(options.check_slack));
+  if (!(options.singular_threshold >= 0.0)) {
+    misuse("singular_threshold >= 0", num(options.singular_threshold));
+  }
+
+  BranchChoiceOptions s1 = options.stage1;
+  PathProblemOptions po = options.problem;
+  po.free_z_range = s1.free_z_range;
+  po.speed_slack = s1.speed_slack;
+  po.max_velocity = s1.max_velocity;
+  po.X_FT = s1.X_FT;
+  if (s1.clearance == nullptr) s1.clearance = po.clearance;
+
+  PathSolveResult result;
+  // Stage-1 targets: with a position tolerance, a target just out of reach is pulled in.
+  std::vector<Isometry3> s1_targets = targets;
+  if (po.position_tolerance > 0.0) {
+    for (Isometry3& X : s1_targets) {
+      if (!X.matrix().allFinite()) continue;
+      const IkSolutions ik = model.inverse_tcp(X, s1.X_FT);
+      if (ik.status == IkStatus::kUnreachable &&
+          relax_target(model, s1.X_FT, po.position_tolerance, X)) {
+        ++result.statistics.relaxed_targets;
+      }
+    }
+  }
+
+  BranchChoiceResult b = choose_branches(model, s1_targets, s1);
+  result.stage1_candidate_counts = b.candidate_counts;
+  const auto t1 = std::chrono::steady_clock::now();
+  result.statistics.stage1_seconds = seconds_between(t0, t1);
+  std::size_t n = targets.size();
+  if (!b.ok()) {
+    result.status = from_stage1(b.status);
+    result.message = b.message;
+    result.failed_index = b.failed_index;
+    const std::size_t k = b.failed_index.value_or(0);
+    if (!options.allow_partial || k == 0) {
+      result.statistics.total_seconds = seconds_between(t0, std::chrono::steady_clock::now());
+      return result;
+    }
+    // The prefix before the failing waypoint has a continuous path: solve it on its own.
+    n = k;
+    s1_targets.resize(n);
+    b = choose_branches(model, s1_targets, s1);
+    if (!b.ok()) {
+      result.statistics.total_seconds = seconds_between(t0, std::chrono::steady_clock::now());
+      return result;
+    }
+    result.partial = true;
+  }
+  result.statistics.stage1_cost = b.cost;
+  const std::vector<Isometry3> sub(targets.begin(), targets.begin() + static_cast<long>(n));
+  Stage2 s2 = run_stage2(model, sub, b.q, options, po, result.statistics);
+  const auto t2 = std::chrono::steady_clock::now();
+  result.statistics.stage2_seconds = seconds_between(t1, t2);
+  result.statistics.total_seconds = seconds_between(t0, t2);
+
+  if (result.partial) {
+    // Stage 1 already failed; stage 2 can only shorten the prefix further.
+    if (s2.status != PathSolveStatus::kSolved && s2.failed >= 0)
+      n = static_cast<std::size_t>(s2.failed);
+    if (s2.status != PathSolveStatus::kSolved && s2.failed < 0) n = 0;
+  } else if (s2.status != PathSolveStatus::kSolved) {
+    result.status = s2.status;
+    result.message = s2.message;
+    if (s2.failed >= 0) result.failed_index = static_cast<std::size_t>(s2.failed);
+    if (!options.allow_partial) return result;
+    n = s2.failed >= 0 ? static_cast<std::size_t>(s2.failed) : 0;
+    result.partial = true;
+  } else {
+    result.status = PathSolveStatus::kSolved;
+    result.message = "solved";
+  }
+  s2.q.resize(std::min(n, s2.q.size()));
+  s2.margins.resize(s2.q.size());
+  result.q = std::move(s2.q);
+  result.margins = std::move(s2.margins);
+  result.stage1_free_z.assign(b.free_z.begin(),
+                              b.free_z.begin() + static_cast<long>(result.q.size()));
+  return result;
+}
+
+}  // namespace urcam::solvers

@@ -1,0 +1,586 @@
+// The collision model against independent truth: closed-form distances of primitives to planes,
+// mesh vertices for the UR5 links, central finite differences for every gradient, and dense
+// sampling for the segment check.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "test_support.hpp"
+#include "urcam/core/mesh.hpp"
+#include "urcam/core/pose.hpp"
+#include "urcam/robots/robot_loader.hpp"
+#include "urcam/solvers/collision.hpp"
+
+namespace urcam {
+namespace {
+
+using solvers::CellClearance;
+using solvers::CollisionQuery;
+using solvers::CollisionScene;
+using solvers::CollisionSceneError;
+using solvers::CollisionSceneSpec;
+using solvers::SegmentStatus;
+using solvers::ShapeSpec;
+
+constexpr double kPi = std::numbers::pi;
+
+const RobotModel& ur5() {
+  static const RobotModel model = robots::load_robot("ur5");
+  return model;
+}
+
+/// The UR5 kinematics without any link geometry: only the tool and the cell are checked.
+const RobotModel& bare_ur5() {
+  static const RobotModel model = [] {
+    RobotDescription d;
+    d.name = "ur5-bare";
+    d.source = "test";
+    d.base_link = ur5().base_link();
+    d.tip_link = ur5().tip_link();
+    d.joint_names = ur5().joint_names();
+    d.chain = ur5().chain();
+    d.limits = ur5().limits();
+    return RobotModel(d);
+  }();
+  return model;
+}
+
+// Tool shapes as `urcam collide --tool` builds them: along the flange z from z = 0.
+ShapeSpec tool_cylinder(double r, double l) {
+  ShapeSpec s;
+  s.kind = ShapeSpec::Kind::kCylinder;
+  s.radius = r;
+  s.length = l;
+  s.X_FS.translation() = Vector3(0, 0, 0.5 * l);
+  return s;
+}
+ShapeSpec tool_sphere(double r, double z) {
+  ShapeSpec s;
+  s.kind = ShapeSpec::Kind::kSphere;
+  s.radius = r;
+  s.X_FS.translation() = Vector3(0, 0, z);
+  return s;
+}
+ShapeSpec tool_box(const Vector3& size) {
+  ShapeSpec s;
+  s.kind = ShapeSpec::Kind::kBox;
+  s.size = size;
+  s.X_FS.translation() = Vector3(0, 0, 0.5 * size.z());
+  return s;
+}
+ShapeSpec obstacle_box(const Vector3& centre, const Vector3& size,
+                       const Matrix3& R = Matrix3::Identity()) {
+  ShapeSpec s;
+  s.kind = ShapeSpec::Kind::kBox;
+  s.size = size;
+  s.X_FS.linear() = R;
+  s.X_FS.translation() = centre;
+  return s;
+}
+
+/// A closed triangle mesh of an axis-aligned box centred at the origin.
+std::shared_ptr<const TriangleMesh> box_mesh(const Vector3& size) {
+  std::vector<Vector3> v;
+  for (int i = 0; i < 8; ++i) {
+    v.emplace_back((i & 1 ? 0.5 : -0.5) * size.x(), (i & 2 ? 0.5 : -0.5) * size.y(),
+                   (i & 4 ? 0.5 : -0.5) * size.z());
+  }
+  const std::vector<Triangle> t = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6},
+                                   {0, 1, 4}, {1, 5, 4}, {2, 6, 3}, {3, 6, 7},
+                                   {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+  return std::make_shared<const TriangleMesh>(build_triangle_mesh(v, t).mesh);
+}
+
+/// Lowest Base z of each primitive tool at flange pose X_BT (closed form).
+double lowest_z(const ShapeSpec& s, const Isometry3& X_BT) {
+  const Isometry3 X = X_BT * s.X_FS;
+  const Vector3 c = X.translation();
+  const Matrix3& R = X.linear();
+  switch (s.kind) {
+    case ShapeSpec::Kind::kSphere:
+      return c.z() - s.radius;
+    case ShapeSpec::Kind::kCylinder: {
+      const double az = R(2, 2);
+      return c.z() - 0.5 * s.length * std::abs(az) -
+             s.radius * std::sqrt(std::max(0.0, 1.0 - az * az));
+    }
+    case ShapeSpec::Kind::kBox:
+      return c.z() - 0.5 * (std::abs(R(2, 0)) * s.size.x() + std::abs(R(2, 1)) * s.size.y() +
+                            std::abs(R(2, 2)) * s.size.z());
+    default:
+      ADD_FAILURE() << "no closed form";
+      return 0.0;
+  }
+}
+
+/// Distance of pair (a, b) at q from a fresh evaluate, +inf when the pair is not reported.
+double pair_distance(CollisionQuery& query, const JointVector& q, const std::string& a,
+                     const std::string& b, double activation) {
+  std::vector<ClearanceWitness> w;
+  EXPECT_TRUE(query.evaluate(q, activation, w));
+  for (const ClearanceWitness& x : w) {
+    if (x.body_a == a && x.body_b == b) return x.distance;
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+/// Largest |gradient − central difference| over the joints for every reported pair farther than
+/// `min_distance`, relative to max(1, |gradient|).
+double worst_gradient_error(CollisionQuery& query, const JointVector& q, double min_distance,
+                            int* checked) {
+  std::vector<ClearanceWitness> w;
+  EXPECT_TRUE(query.evaluate(q, 1e9, w));
+  double worst = 0.0;
+  const double h = 1e-6;
+  for (const ClearanceWitness& x : w) {
+    if (x.distance < min_distance) continue;
+    ++*checked;
+    for (int j = 0; j < kNumJoints; ++j) {
+      JointVector qp = q;
+      JointVector qm = q;
+      qp[j] += h;
+      qm[j] -= h;
+      // Activation just above this pair's distance: farther pairs are pruned (speed only).
+      const double act = x.distance + 0.01;
+      const double fd = (pair_distance(query, qp, x.body_a, x.body_b, act) -
+                         pair_distance(query, qm, x.body_a, x.body_b, act)) /
+                        (2.0 * h);
+      worst = std::max(worst, std::abs(fd - x.gradient_q[j]) / std::max(1.0, std::abs(fd)));
+    }
+  }
+  return worst;
+}
+
+JointVector random_q(std::mt19937_64& rng) { return test::random_joints(rng, kPi); }
+
+// --- Analytic distances ----------------------------------------------------------------------
+
+TEST(Collision, PrimitiveToolsAboveTableAreExactAtRandomPoses) {
+  std::mt19937_64 rng(1);
+  const std::vector<ShapeSpec> tools = {tool_cylinder(0.02, 0.12), tool_sphere(0.03, 0.05),
+                                        tool_box(Vector3(0.04, 0.06, 0.1))};
+  int n = 0;
+  for (const ShapeSpec& tool : tools) {
+    for (int k = 0; k < 12; ++k) {
+      const JointVector q = random_q(rng);
+      const Isometry3 X_BT = ur5().forward(q);
+      const double gap = 0.02 + 0.01 * k;
+      CollisionSceneSpec spec;
+      spec.tool.shapes = {tool};
+      spec.table_z = lowest_z(tool, X_BT) - gap;
+      CollisionQuery query(CollisionScene::build(bare_ur5(), spec));
+      const CellClearance c = query.query(q);
+      ASSERT_TRUE(c.ok) << c.message;
+      EXPECT_FALSE(c.collision);
+      EXPECT_NEAR(c.min_margin, gap, 1e-6) << "tool " << static_cast<int>(tool.kind) << " k " << k;
+      EXPECT_EQ(c.worst.body_a, "tool");
+      EXPECT_EQ(c.worst.body_b, "table");
+      // Witnesses: on the table top and at the tool's lowest point, straight above each other.
+      EXPECT_NEAR(c.worst.p_B_b.z(), *spec.table_z, 1e-6);
+      EXPECT_NEAR(c.worst.p_B_a.z(), *spec.table_z + gap, 1e-6);
+      EXPECT_NEAR((c.worst.p_B_a - c.worst.p_B_b).head<2>().norm(), 0.0, 1e-5);
+      ++n;
+    }
+  }
+  EXPECT_EQ(n, 36);
+}
+
+TEST(Collision, PrimitiveToolsBesideABoxAreExactAndPenetrationIsMeasured) {
+  std::mt19937_64 rng(2);
+  const std::vector<ShapeSpec> tools = {tool_cylinder(0.02, 0.12), tool_sphere(0.03, 0.05),
+                                        tool_box(Vector3(0.04, 0.06, 0.1))};
+  for (const ShapeSpec& tool : tools) {
+    for (int k = 0; k < 8; ++k) {
+      const JointVector q = random_q(rng);
+      const Isometry3 X_BT = ur5().forward(q);
+      // A 1 m box whose top face lies `gap` below the tool; rotated about z (keeps the face).
+      const double gap = k < 4 ? 0.01 * (k + 1) : -0.002 * (k - 3);
+      const double top = lowest_z(tool, X_BT) - gap;
+      const Vector3 c = X_BT.translation();
+      const Matrix3 Rz = rotation_from_vector(Vector3(0, 0, 0.3 * k));
+      CollisionSceneSpec spec;
+      spec.tool.shapes = {tool};
+      spec.obstacles.push_back(
+          {"block", obstacle_box(Vector3(c.x(), c.y(), top - 0.5), Vector3(1, 1, 1), Rz)});
+      CollisionQuery query(CollisionScene::build(bare_ur5(), spec));
+      const CellClearance r = query.query(q);
+      ASSERT_TRUE(r.ok) << r.message;
+      EXPECT_NEAR(r.min_margin, gap, 1e-6);
+      EXPECT_EQ(r.worst.body_b, "block");
+      EXPECT_EQ(r.collision, gap <= 0.0);
+      if (gap < 0.0) {
+        // Two primitives: EPA gives the exact depth.
+        EXPECT_NEAR(r.penetration_depth, -gap, 1e-6);
+      }
+    }
+  }
+}
+
+TEST(Collision, Ur5AtZeroAgainstABoxAboveTheHighestLinkVertex) {
+  // Independent truth: the closest point of a mesh to a plane is a vertex, so with a wide box
+  // above the arm the clearance is (box bottom − highest link vertex).
+  ChainWorkspace ws;
+  const JointVector q = JointVector::Zero();
+  ur5().chain().forward(q, ws);
+  double top = -1e9;
+  std::string top_link;
+  for (const LinkCollision& link : ur5().collision()) {
+    for (const CollisionShape& s : link.shapes) {
+      ASSERT_EQ(s.kind, CollisionShape::Kind::kMesh);
+      MeshLoadOptions o;
+      o.units = LengthUnit::kMetre;
+      const MeshLoadResult m = load_stl(s.mesh_file, o);
+      ASSERT_TRUE(m.ok()) << m.message;
+      const Isometry3 X = (link.frame < 0 ? Isometry3::Identity() : ws.X_BL[link.frame]) * s.X_FS;
+      for (const Vector3& v : m.mesh.vertices()) {
+        const double z = (X * v.cwiseProduct(s.mesh_scale)).z();
+        if (z > top) {
+          top = z;
+          top_link = link.link;
+        }
+      }
+    }
+  }
+  for (const double gap : {0.03, 0.2}) {
+    CollisionSceneSpec spec;
+    spec.obstacles.push_back(
+        {"ceiling", obstacle_box(Vector3(-0.4, 0, top + gap + 0.5), Vector3(4, 4, 1))});
+    CollisionQuery query(CollisionScene::build(ur5(), spec));
+    std::vector<ClearanceWitness> w;
+    ASSERT_TRUE(query.evaluate(q, 1e9, w));
+    double best = 1e9;
+    std::string best_link;
+    for (const ClearanceWitness& x : w) {
+      if (x.body_b != "ceiling") continue;
+      if (x.distance < best) {
+        best = x.distance;
+        best_link = x.body_a;
+      }
+    }
+    EXPECT_NEAR(best, gap, 1e-6);
+    EXPECT_EQ(best_link, top_link);
+  }
+}
+
+// --- Gradients -------------------------------------------------------------------------------
+
+TEST(Collision, GradientsMatchFiniteDifferencesForPrimitiveTools) {
+  std::mt19937_64 rng(3);
+  int checked = 0;
+  double worst = 0.0;
+  for (int k = 0; k < 10; ++k) {
+    const JointVector q = random_q(rng);
+    const Isometry3 X_BT = ur5().forward(q);
+    CollisionSceneSpec spec;
+    spec.tool.shapes = {tool_cylinder(0.02, 0.12), tool_sphere(0.025, 0.15)};
+    spec.table_z = lowest_z(spec.tool.shapes[0], X_BT) - 0.05;
+    const Vector3 c = X_BT.translation();
+    spec.obstacles.push_back(
+        {"pillar", obstacle_box(c + Vector3(0.25, 0.1, 0), Vector3(0.1, 0.2, 2),
+                                rotation_from_vector(Vector3(0, 0, 0.4)))});
+    CollisionQuery query(CollisionScene::build(bare_ur5(), spec));
+    worst = std::max(worst, worst_gradient_error(query, q, 1e-3, &checked));
+  }
+  EXPECT_GE(checked, 20);
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(Collision, GradientsMatchFiniteDifferencesForUr5LinkMeshes) {
+  // Links (meshes) against a box and the tool against the table, and self pairs; away from
+  // contact the distance is smooth where one vertex/face pair stays closest.
+  std::mt19937_64 rng(4);
+  int checked = 0;
+  double worst = 0.0;
+  for (int k = 0; k < 2; ++k) {
+    const JointVector q = random_q(rng);
+    CollisionSceneSpec spec;
+    spec.tool.shapes = {tool_cylinder(0.02, 0.1)};
+    spec.obstacles.push_back({"wall", obstacle_box(Vector3(1.3, 0, 0), Vector3(0.2, 4, 4))});
+    CollisionQuery query(CollisionScene::build(ur5(), spec));
+    worst = std::max(worst, worst_gradient_error(query, q, 5e-3, &checked));
+  }
+  EXPECT_GE(checked, 20);
+  EXPECT_LT(worst, 1e-4);
+}
+
+TEST(Collision, GradientOfAPenetratingSphereRaisesItOutOfTheTable) {
+  // Sphere 3 mm into the table: distance −0.003 and d(distance)/dq = the z row of the sphere
+  // centre's Jacobian (moving the sphere up by dz increases the distance by dz).
+  const JointVector q = (JointVector() << 0.3, -1.2, 1.4, -1.8, -1.5708, 0.2).finished();
+  const Isometry3 X_BT = ur5().forward(q);
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_sphere(0.03, 0.1)};
+  spec.table_z = lowest_z(spec.tool.shapes[0], X_BT) + 0.003;
+  CollisionQuery query(CollisionScene::build(bare_ur5(), spec));
+  const CellClearance c = query.query(q);
+  ASSERT_TRUE(c.collision);
+  EXPECT_NEAR(c.worst.distance, -0.003, 1e-6);
+  ChainWorkspace ws;
+  ur5().chain().forward(q, ws);
+  Eigen::Matrix<double, 3, kNumJoints> J;
+  ur5().chain().point_jacobian(ws, kNumJoints, X_BT * Vector3(0, 0, 0.1), J);
+  EXPECT_LT((c.worst.gradient_q - J.row(2).transpose()).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+// --- Self-collision, tip allowance -------------------------------------------------------------
+
+TEST(Collision, SelfCollisionAtAFoldedElbowNotAtZeroOrHome) {
+  CollisionQuery query(CollisionScene::build(ur5(), {}));
+  const JointVector zero = JointVector::Zero();
+  const JointVector home = (JointVector() << 0, -kPi / 2, 0, -kPi / 2, 0, 0).finished();
+  const JointVector folded = (JointVector() << 0, -kPi / 2, 3.0, 0, 0, 0).finished();
+  for (const JointVector& q : {zero, home}) {
+    const CellClearance c = query.query(q);
+    EXPECT_FALSE(c.collision);
+    EXPECT_GT(c.min_margin, 0.005);
+  }
+  const CellClearance c = query.query(folded);
+  EXPECT_TRUE(c.collision);
+  EXPECT_EQ(c.worst.body_a, "forearm_link");
+  EXPECT_EQ(c.worst.body_b, "shoulder_link");
+  EXPECT_GT(c.penetration_depth, 0.01);
+  // Adjacent links are never paired; the forearm is checked against the shoulder and the base.
+  const CollisionScene& scene = query.scene();
+  for (const auto& [a, b] : scene.pairs()) {
+    const int fa = scene.bodies()[a].frame;
+    const int fb = scene.bodies()[b].frame;
+    EXPECT_GE(fa - fb, 2) << scene.bodies()[a].name << " vs " << scene.bodies()[b].name;
+  }
+  // Link-link pairs keep self_margin (default 0), not the global margin.
+  CollisionSceneSpec margins;
+  margins.margin = 0.05;
+  {
+    CollisionQuery mq(CollisionScene::build(ur5(), margins));
+    EXPECT_NEAR(mq.query(home).min_margin, query.query(home).min_margin, 1e-15);
+  }
+  margins.self_margin = 0.05;
+  {
+    CollisionQuery mq(CollisionScene::build(ur5(), margins));
+    EXPECT_NEAR(mq.query(home).min_margin, query.query(home).min_margin - 0.05, 1e-12);
+  }
+  // Turning self-collision off leaves nothing to check on the bare arm.
+  CollisionSceneSpec off;
+  off.self_collision = false;
+  EXPECT_TRUE(CollisionScene::build(ur5(), off)->pairs().empty());
+}
+
+TEST(Collision, TipAllowanceLetsOnlyTheTipTouchThePart) {
+  // Pen: cylinder r 5 mm, 100 mm, TCP at its end. A 200 mm cube is placed across the tool axis
+  // with its face 97 mm from the flange: the tip is 3 mm inside.
+  const JointVector q = (JointVector() << 0.2, -1.3, 1.5, -1.7, -1.5708, 0.4).finished();
+  const Isometry3 X_BT = ur5().forward(q);
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_cylinder(0.005, 0.1)};
+  spec.tool.X_TC.translation() = Vector3(0, 0, 0.1);
+  spec.part = box_mesh(Vector3(0.2, 0.2, 0.2));
+  spec.X_BP = X_BT * Eigen::Translation3d(0, 0, 0.097 + 0.1);
+
+  spec.tool.tip_allowance = 0.005;
+  {
+    CollisionQuery query(CollisionScene::build(bare_ur5(), spec));
+    const CellClearance c = query.query(q);
+    EXPECT_FALSE(c.collision);
+    EXPECT_EQ(c.worst.body_a, "tool");
+    EXPECT_EQ(c.worst.body_b, "part");
+    EXPECT_NEAR(c.min_margin, 0.002, 1e-6);  // the tool body ends 95 mm from the flange
+    bool has_tip = false;
+    for (const auto& b : query.scene().bodies()) has_tip = has_tip || b.name == "tool_tip";
+    EXPECT_TRUE(has_tip);
+  }
+  spec.margin = 0.005;
+  {
+    CollisionQuery query(CollisionScene::build(bare_ur5(), spec));
+    EXPECT_NEAR(query.query(q).min_margin, -0.003, 1e-6);
+  }
+  spec.margin = 0.0;
+  spec.tool.tip_allowance = 0.0;
+  {
+    CollisionQuery query(CollisionScene::build(bare_ur5(), spec));
+    const CellClearance c = query.query(q);
+    EXPECT_TRUE(c.collision);
+    EXPECT_LT(c.min_margin, 0.0);
+    EXPECT_GT(c.penetration_depth, 0.0);
+  }
+  // The tip is still checked against everything else: a table 1 mm above the tip.
+  spec.tool.tip_allowance = 0.005;
+  spec.part = nullptr;
+  spec.table_z = lowest_z(tool_cylinder(0.005, 0.1), X_BT) + 0.001;
+  {
+    CollisionQuery query(CollisionScene::build(bare_ur5(), spec));
+    const CellClearance c = query.query(q);
+    EXPECT_TRUE(c.collision);
+    EXPECT_EQ(c.worst.body_a, "tool_tip");
+  }
+}
+
+// --- Segments: no tunnelling -----------------------------------------------------------------
+
+struct PlateCase {
+  JointVector q0;
+  JointVector q1;
+  CollisionSceneSpec spec;
+};
+
+/// The tool sweeps about joint 1 from q0 to q1; a 2 mm plate stands across its path at the
+/// middle, `offset` (m) beside the path along the tool axis direction (0: in the way).
+PlateCase plate_case(double offset) {
+  PlateCase c;
+  c.q0 = (JointVector() << -0.3, -1.3, 1.5, -1.7, -1.5708, 0.0).finished();
+  c.q1 = c.q0;
+  c.q1[0] += 0.6;
+  const Isometry3 X0 = ur5().forward(c.q0);
+  const Isometry3 X1 = ur5().forward(c.q1);
+  const Isometry3 Xm = ur5().forward(0.5 * (c.q0 + c.q1));
+  c.spec.tool.shapes = {tool_cylinder(0.01, 0.1)};
+  const Vector3 motion = (X1.translation() - X0.translation()).normalized();
+  const Vector3 axis = Xm.linear().col(2);
+  Matrix3 R;
+  R.col(0) = motion;
+  R.col(2) = (axis - axis.dot(motion) * motion).normalized();
+  R.col(1) = R.col(2).cross(R.col(0));
+  // The plate: 2 mm along the motion, 0.3 m across, 0.3 m along the tool; moved along the tool
+  // axis by 0.05 + 0.15 + offset so that offset > 0 leaves the tool's end above it.
+  const Vector3 centre = Xm * Vector3(0, 0, 0.1) + R.col(2) * (0.15 + offset);
+  c.spec.obstacles.push_back({"plate", obstacle_box(centre, Vector3(0.002, 0.3, 0.3), R)});
+  return c;
+}
+
+TEST(Collision, SegmentThroughAThinPlateIsCaughtThoughBothEndsClear) {
+  PlateCase c = plate_case(-0.03);  // the tool's last 30 mm cross the plate
+  CollisionQuery query(CollisionScene::build(bare_ur5(), c.spec));
+  const CellClearance a = query.query(c.q0);
+  const CellClearance b = query.query(c.q1);
+  EXPECT_FALSE(a.collision);
+  EXPECT_FALSE(b.collision);
+  EXPECT_GT(a.min_margin, 0.05);
+  EXPECT_GT(b.min_margin, 0.05);
+  const solvers::SegmentClearance s = query.check_segment(c.q0, c.q1);
+  EXPECT_EQ(s.status, SegmentStatus::kViolation);
+  EXPECT_EQ(s.worst.body_a, "tool");
+  EXPECT_EQ(s.worst.body_b, "plate");
+  EXPECT_LT(s.worst.distance, 0.0);
+  EXPECT_GT(s.s, 0.3);
+  EXPECT_LT(s.s, 0.7);
+}
+
+TEST(Collision, SegmentPassingNearThePlateIsCertifiedAndDenseSamplingAgrees) {
+  for (const double offset : {0.004, 0.02}) {
+    PlateCase c = plate_case(offset);
+    CollisionQuery query(CollisionScene::build(bare_ur5(), c.spec));
+    const solvers::SegmentClearance s = query.check_segment(c.q0, c.q1);
+    EXPECT_EQ(s.status, SegmentStatus::kClear) << s.message;
+    // Independent check: 2001 samples never go below −tolerance, and the smallest sample is
+    // close to the offset (the tool end passes the plate edge at the middle).
+    double dense = 1e9;
+    for (int i = 0; i <= 2000; ++i) {
+      dense = std::min(dense, query.query(c.q0 + (i / 2000.0) * (c.q1 - c.q0)).min_margin);
+    }
+    EXPECT_GE(dense, 0.0);
+    EXPECT_LT(dense, offset + 1e-3);
+    EXPECT_LE(s.min_margin, dense + 1e-3);
+  }
+  // With a margin above the offset the same segment violates it.
+  PlateCase c = plate_case(0.004);
+  c.spec.margin = 0.01;
+  CollisionQuery query(CollisionScene::build(bare_ur5(), c.spec));
+  EXPECT_EQ(query.check_segment(c.q0, c.q1).status, SegmentStatus::kViolation);
+}
+
+TEST(Collision, SegmentOfTheFullUr5CellIsCertifiedWithFewEvaluations) {
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_cylinder(0.02, 0.1)};
+  spec.table_z = -0.2;
+  CollisionQuery query(CollisionScene::build(ur5(), spec));
+  const JointVector q0 = (JointVector() << 0, -kPi / 2, 0, -kPi / 2, 0, 0).finished();
+  const JointVector q1 = (JointVector() << 0.5, -1.2, 0.8, -1.4, -0.5, 0.3).finished();
+  const solvers::SegmentClearance s = query.check_segment(q0, q1);
+  EXPECT_EQ(s.status, SegmentStatus::kClear) << s.message;
+  EXPECT_GT(s.evaluations, 0);
+  EXPECT_LT(s.evaluations, 5000);
+}
+
+// --- Bad input, determinism ------------------------------------------------------------------
+
+TEST(Collision, BadInputIsNamed) {
+  CollisionSceneSpec spec;
+  spec.allowed_pairs = {{"tool", "tabel"}};
+  spec.tool.shapes = {tool_cylinder(0.01, 0.1)};
+  spec.table_z = 0.0;
+  try {
+    (void)CollisionScene::build(ur5(), spec);
+    FAIL() << "expected CollisionSceneError";
+  } catch (const CollisionSceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown body 'tabel'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("table"), std::string::npos) << e.what();
+  }
+  CollisionSceneSpec bad_shape;
+  ShapeSpec s = tool_sphere(0.0, 0.0);
+  s.source = "--tool sphere:0";
+  bad_shape.tool.shapes = {s};
+  try {
+    (void)CollisionScene::build(ur5(), bad_shape);
+    FAIL() << "expected CollisionSceneError";
+  } catch (const CollisionSceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("--tool sphere:0"), std::string::npos) << e.what();
+  }
+  CollisionSceneSpec negative;
+  negative.margin = -0.001;
+  EXPECT_THROW((void)CollisionScene::build(ur5(), negative), CollisionSceneError);
+
+  // A link whose collision mesh is missing names the file.
+  RobotDescription d;
+  d.name = "broken";
+  d.chain = ur5().chain();
+  LinkCollision link;
+  link.link = "forearm_link";
+  link.frame = 2;
+  CollisionShape mesh;
+  mesh.kind = CollisionShape::Kind::kMesh;
+  mesh.mesh_file = "/nonexistent/forearm.stl";
+  link.shapes = {mesh};
+  d.collision = {link};
+  try {
+    (void)CollisionScene::build(RobotModel(d), {});
+    FAIL() << "expected CollisionSceneError";
+  } catch (const CollisionSceneError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/forearm.stl"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Collision, QueriesAreDeterministicAcrossInstancesAndOrder) {
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_cylinder(0.02, 0.1)};
+  spec.table_z = -0.05;
+  spec.obstacles.push_back({"wall", obstacle_box(Vector3(0.6, 0, 0), Vector3(0.1, 2, 2))});
+  const auto scene = CollisionScene::build(ur5(), spec);
+  CollisionQuery a(scene);
+  CollisionQuery b(scene);
+  std::mt19937_64 rng(5);
+  std::vector<JointVector> qs;
+  for (int k = 0; k < 30; ++k) qs.push_back(random_q(rng));
+  std::vector<CellClearance> first;
+  for (const JointVector& q : qs) first.push_back(a.query(q));
+  for (int k = 29; k >= 0; --k) {
+    const CellClearance c = b.query(qs[k]);
+    EXPECT_EQ(c.min_margin, first[k].min_margin);
+    EXPECT_EQ(c.worst.body_a, first[k].worst.body_a);
+    EXPECT_EQ(c.worst.p_B_a, first[k].worst.p_B_a);
+    EXPECT_EQ(c.worst.gradient_q, first[k].worst.gradient_q);
+    EXPECT_EQ(c.collision, first[k].collision);
+  }
+  // min_margin (the solver hook) agrees with query.
+  ClearanceWitness w;
+  EXPECT_EQ(a.min_margin(qs[3], &w), first[3].min_margin);
+  EXPECT_EQ(w.body_b, first[3].worst.body_b);
+}
+
+}  // namespace
+}  // namespace urcam

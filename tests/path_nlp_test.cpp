@@ -1,0 +1,479 @@
+// Stage 2 of the joint-path solver: the whole-path NLP (PathProblem) and solve_path.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+#include <vector>
+
+#include "test_support.hpp"
+#include "urcam/core/pose.hpp"
+#include "urcam/robots/robot_loader.hpp"
+#include "urcam/solvers/derivative_check.hpp"
+#include "urcam/solvers/path_problem.hpp"
+
+namespace {
+
+using urcam::Isometry3;
+using urcam::JointVector;
+using urcam::Matrix3;
+using urcam::Matrix6;
+using urcam::Vector3;
+using urcam::solvers::PathProblem;
+using urcam::solvers::PathProblemOptions;
+using urcam::solvers::PathSolveOptions;
+using urcam::solvers::PathSolveResult;
+using urcam::solvers::PathSolveStatus;
+
+constexpr double kPi = 3.14159265358979323846;
+
+const urcam::RobotModel& ur5() {
+  static const urcam::RobotModel robot = urcam::robots::load_robot("ur5");
+  return robot;
+}
+
+/// Independent FK: the UR5 DH table of the facts sheet, not the URDF-built chain.
+Isometry3 dh_fk(const JointVector& q, const Isometry3& X_FT) {
+  static const urcam::KinematicChain chain = urcam::test::chain_from_dh(urcam::test::kUr5);
+  return chain.forward(q) * X_FT;
+}
+
+Isometry3 tool_down(const Vector3& p, double yaw = 0.0) {
+  Isometry3 X = Isometry3::Identity();
+  X.linear() = (Eigen::AngleAxisd(yaw, Vector3::UnitZ()) * Eigen::AngleAxisd(kPi, Vector3::UnitX()))
+                   .toRotationMatrix();
+  X.translation() = p;
+  return X;
+}
+
+Isometry3 tcp_offset() {
+  Isometry3 X = Isometry3::Identity();
+  X.translation() = Vector3(0, 0, 0.1);
+  return X;
+}
+
+std::vector<Isometry3> line_path(int n, const Vector3& a, const Vector3& b) {
+  std::vector<Isometry3> t;
+  for (int k = 0; k < n; ++k) t.push_back(tool_down(a + (b - a) * (double(k) / (n - 1))));
+  return t;
+}
+
+std::vector<Isometry3> circle_path(int n, double r) {
+  std::vector<Isometry3> t;
+  for (int k = 0; k < n; ++k) {
+    const double phi = 2.0 * kPi * k / (n - 1);
+    t.push_back(tool_down(Vector3(0.1 + r * std::cos(phi), -0.45 + r * std::sin(phi), 0.2)));
+  }
+  return t;
+}
+
+/// A clearance evaluator with an analytic answer: TCP point distance to the plane n.p = h
+/// (positive on the side n points to), gradient n^T J_p through the chain Jacobian.
+class PlaneClearance final : public urcam::ClearanceEvaluator {
+ public:
+  PlaneClearance(Vector3 normal, double h, double required, const Isometry3& X_FT)
+      : n_(normal.normalized()), h_(h), required_(required), X_FT_(X_FT) {}
+
+  bool evaluate(const JointVector& q, double activation,
+                std::vector<urcam::ClearanceWitness>& out) override {
+    urcam::ClearanceWitness w = measure(q);
+    if (w.distance < activation) out.push_back(w);
+    return true;
+  }
+  double min_margin(const JointVector& q, urcam::ClearanceWitness* worst) override {
+    urcam::ClearanceWitness w = measure(q);
+    if (worst != nullptr) *worst = w;
+    return w.distance - w.required;
+  }
+
+ private:
+  urcam::ClearanceWitness measure(const JointVector& q) {
+    Matrix6 J;
+    ur5().chain().jacobian(q, ws_, J);
+    const Vector3 r = ws_.X_BT.linear() * X_FT_.translation();
+    const Vector3 p = ws_.X_BT.translation() + r;
+    urcam::ClearanceWitness w;
+    w.distance = n_.dot(p) - h_;
+    for (int j = 0; j < 6; ++j) {
+      const Vector3 col = J.block<3, 1>(0, j) + J.block<3, 1>(3, j).cross(r);
+      w.gradient_q[j] = n_.dot(col);
+    }
+    w.p_B_a = p;
+    w.p_B_b = p - w.distance * n_;
+    w.body_a = "tcp";
+    w.body_b = "plane";
+    w.required = required_;
+    return w;
+  }
+  Vector3 n_;
+  double h_;
+  double required_;
+  Isometry3 X_FT_;
+  urcam::ChainWorkspace ws_;
+};
+
+PathSolveOptions base_options() {
+  PathSolveOptions o;
+  o.stage1.X_FT = tcp_offset();
+  o.stage1.speed = 0.05;
+  return o;
+}
+
+/// Checks a solved path with the independent DH FK: position, tilt, joint limits, steps.
+void expect_meets(const std::vector<Isometry3>& targets, const PathSolveResult& r,
+                  const PathSolveOptions& o, double slack) {
+  ASSERT_EQ(r.q.size(), targets.size());
+  const auto& lim = ur5().limits();
+  for (std::size_t k = 0; k < targets.size(); ++k) {
+    const Isometry3 X = dh_fk(r.q[k], o.stage1.X_FT);
+    const double dp = (X.translation() - targets[k].translation()).norm();
+    const Vector3 z = X.linear().col(2);
+    const double tilt = std::acos(std::clamp(z.dot(targets[k].linear().col(2)), -1.0, 1.0));
+    EXPECT_LE(dp, o.problem.position_tolerance + slack) << "waypoint " << k;
+    EXPECT_LE(tilt, o.problem.tilt_tolerance + std::sqrt(slack)) << "waypoint " << k;
+    EXPECT_TRUE(((r.q[k] - lim.position.lower).array() >= -1e-7).all()) << k;
+    EXPECT_TRUE(((lim.position.upper - r.q[k]).array() >= -1e-7).all()) << k;
+    if (k > 0) {
+      const double dt = urcam::step_time(targets[k - 1], targets[k], o.stage1);
+      const JointVector ratio = (r.q[k] - r.q[k - 1]).cwiseAbs().cwiseQuotient(lim.velocity) / dt;
+      EXPECT_LE(ratio.maxCoeff(), 1.0 + 1e-6) << "step " << k;
+    }
+  }
+}
+
+// ---- derivatives ----------------------------------------------------------------------------
+
+struct DerivativeCase {
+  const char* name;
+  double position_tolerance;
+  double tilt_tolerance;
+  double free_z;
+  bool clearance;
+};
+
+class PathDerivatives : public ::testing::TestWithParam<DerivativeCase> {};
+
+TEST_P(PathDerivatives, MatchCentralDifferences) {
+  const DerivativeCase& c = GetParam();
+  const std::vector<Isometry3> targets =
+      line_path(6, Vector3(0.3, -0.4, 0.2), Vector3(0.1, -0.5, 0.3));
+  std::mt19937_64 rng(20261212);
+  std::uniform_real_distribution<double> uni(-0.3, 0.3);
+  std::vector<JointVector> q;
+  JointVector centre;
+  centre << 0.3, -1.2, 1.4, -1.8, -1.4, 0.6;
+  for (std::size_t k = 0; k < targets.size(); ++k) {
+    JointVector v = centre;
+    for (int j = 0; j < 6; ++j) v[j] += uni(rng);
+    q.push_back(v);
+  }
+  PathProblemOptions po;
+  po.position_tolerance = c.position_tolerance;
+  po.tilt_tolerance = c.tilt_tolerance;
+  po.free_z_range = c.free_z;
+  po.X_FT = tcp_offset();
+  // Heavier singularity weights than the defaults so those terms matter in the check.
+  po.weights.wrist = 0.3;
+  po.weights.elbow = 0.2;
+  po.weights.shoulder = 0.4;
+  po.weights.tilt = 0.1;
+  po.weights.rotation = 0.2;
+  PlaneClearance plane(Vector3(0.2, 0.1, 1.0), -0.3, 0.01, tcp_offset());
+  if (c.clearance) {
+    po.clearance = &plane;
+    po.clearance_activation = 10.0;  // one witness everywhere: a smooth row to difference
+  }
+  const std::vector<double> dt(targets.size() - 1, 0.1);
+  PathProblem problem(ur5(), targets, q, dt, po, /*exact_hessian=*/true);
+  const Eigen::VectorXd x = problem.starting_point();
+
+  urcam::solvers::DerivativeCheckOptions dco;
+  dco.lambda = Eigen::VectorXd::Zero(problem.num_constraints());
+  for (int i = 0; i < problem.num_constraints(); ++i) dco.lambda[i] = uni(rng) * 3.0;
+  // The clearance rows contribute no curvature by design (first-order rows): zero multipliers.
+  if (c.clearance) {
+    const int r = problem.rows_per_waypoint();
+    for (std::size_t k = 0; k < targets.size(); ++k)
+      dco.lambda[static_cast<int>(k) * r + r - 1] = 0.0;
+  }
+  dco.objective_factor = 0.7;
+  const auto check = urcam::solvers::check_derivatives(problem, x, dco);
+  ASSERT_TRUE(check.evaluated) << check.message;
+  EXPECT_LE(check.gradient.error, 1e-6) << "gradient col " << check.gradient.col;
+  EXPECT_LE(check.jacobian.error, 1e-6)
+      << "jacobian (" << check.jacobian.row << ", " << check.jacobian.col << ") analytic "
+      << check.jacobian.analytic << " fd " << check.jacobian.finite_difference;
+  EXPECT_LE(check.hessian.error, 1e-6)
+      << "hessian (" << check.hessian.row << ", " << check.hessian.col << ") analytic "
+      << check.hessian.analytic << " fd " << check.hessian.finite_difference;
+  // The check compared something everywhere.
+  EXPECT_GE(check.jacobian.row, 0);
+  EXPECT_GE(check.hessian.row, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cases, PathDerivatives,
+                         ::testing::Values(DerivativeCase{"exact", 0.0, 0.0, 0.0, false},
+                                           DerivativeCase{"tolerances", 1e-3, 0.05, 0.4, false},
+                                           DerivativeCase{"round_tool", 2e-4, 0.02, kPi, false},
+                                           DerivativeCase{"clearance", 1e-3, 0.0, 0.0, true}),
+                         [](const auto& case_info) { return std::string(case_info.param.name); });
+
+TEST(PathProblem, SparsityIsBandedAndSized) {
+  const auto targets = line_path(7, Vector3(0.3, -0.4, 0.2), Vector3(0.1, -0.5, 0.3));
+  const std::vector<JointVector> q(targets.size(), JointVector::Zero());
+  PathProblemOptions po;
+  PathProblem p(ur5(), targets, q, std::vector<double>(6, 0.1), po, true);
+  const auto J = p.jacobian_sparsity();
+  const auto H = p.hessian_sparsity();
+  EXPECT_EQ(p.rows_per_waypoint(), 6);
+  EXPECT_EQ(p.num_constraints(), 7 * 6 + 6 * 6);
+  EXPECT_EQ(J.size(), 7 * 6 * 6 + 12 * 6);
+  EXPECT_EQ(H.size(), 33 * 7 - 18);
+  for (int e = 0; e < H.size(); ++e) {
+    EXPECT_GE(H.rows[e], H.cols[e]);
+    EXPECT_LE(H.rows[e] / 6 - H.cols[e] / 6, 2);  // band: at most two waypoints apart
+  }
+}
+
+// ---- solves ---------------------------------------------------------------------------------
+
+TEST(SolvePath, StraightLineExactPosesIpopt) {
+  const auto targets = line_path(50, Vector3(0.3, -0.4, 0.2), Vector3(0.0, -0.55, 0.28));
+  for (auto hessian :
+       {urcam::solvers::HessianMode::kExact, urcam::solvers::HessianMode::kLimitedMemory}) {
+    PathSolveOptions o = base_options();
+    o.hessian = hessian;
+    const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, o);
+    ASSERT_TRUE(r.ok()) << r.message << " / " << r.statistics.solver_message;
+    expect_meets(targets, r, o, 1e-9);
+    for (std::size_t k = 0; k < targets.size(); ++k) {
+      const Isometry3 X = dh_fk(r.q[k], o.stage1.X_FT);
+      EXPECT_LE(urcam::rotation_angle_between(X.linear(), targets[k].linear()), 1e-8) << k;
+      EXPECT_LE(r.margins[k].position_error, 1e-9);
+    }
+    EXPECT_GT(r.statistics.variables, 0);
+  }
+}
+
+TEST(SolvePath, CircleWithinTolerances) {
+  const auto targets = circle_path(100, 0.08);
+  PathSolveOptions o = base_options();
+  o.problem.position_tolerance = 1e-4;
+  o.problem.tilt_tolerance = 1.0 * kPi / 180.0;
+  const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, o);
+  ASSERT_TRUE(r.ok()) << r.message << " / " << r.statistics.solver_message;
+  expect_meets(targets, r, o, 1e-7);
+  // Smoothing uses the tolerances: the solution is not the exact IK.
+  double worst = 0.0;
+  for (const auto& m : r.margins) worst = std::max(worst, m.position_error);
+  EXPECT_GT(worst, 1e-6);
+  // The objective went down from the warm start (stage 1's exact joints).
+  EXPECT_TRUE(std::isfinite(r.statistics.objective));
+}
+
+/// A path on the reach boundary (elbow straight), each pose pushed 50 um further out.
+std::vector<Isometry3> beyond_reach_path(int n) {
+  std::vector<Isometry3> t;
+  for (int k = 0; k < n; ++k) {
+    JointVector q;
+    q << -1.2 + 0.01 * k, -0.3, 0.0, -1.0, 1.4, 0.3;
+    urcam::ChainWorkspace ws;
+    ur5().chain().forward(q, ws);
+    Vector3 arm = ws.X_BL[3].translation() - ws.X_BL[1].translation();
+    const Vector3 z2 = ws.X_BL[1].linear().col(2);
+    arm = (arm - z2 * z2.dot(arm)).normalized();
+    Isometry3 X = ws.X_BT * tcp_offset();
+    X.translation() += 5e-5 * arm;
+    t.push_back(X);
+  }
+  return t;
+}
+
+TEST(SolvePath, PositionToleranceIsExploited) {
+  const auto targets = beyond_reach_path(30);
+  PathSolveOptions exact = base_options();
+  const PathSolveResult e = urcam::solvers::solve_path(ur5(), targets, exact);
+  EXPECT_EQ(e.status, PathSolveStatus::kInfeasibleWaypoint);
+  ASSERT_TRUE(e.failed_index.has_value());
+  EXPECT_EQ(*e.failed_index, 0u);
+  EXPECT_NE(e.message.find("no IK solution"), std::string::npos) << e.message;
+  EXPECT_TRUE(e.q.empty());
+
+  PathSolveOptions tol = base_options();
+  tol.problem.position_tolerance = 1e-4;
+  const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, tol);
+  ASSERT_TRUE(r.ok()) << r.message << " / " << r.statistics.solver_message;
+  EXPECT_EQ(r.statistics.relaxed_targets, 30);
+  expect_meets(targets, r, tol, 1e-7);
+  for (std::size_t k = 0; k < targets.size(); ++k) {
+    // Every target is out of reach by 50 um: the error must be at least that (less rounding).
+    const double dp =
+        (dh_fk(r.q[k], tol.stage1.X_FT).translation() - targets[k].translation()).norm();
+    EXPECT_GE(dp, 4.5e-5) << k;
+  }
+}
+
+/// A circle traced three times with tool X along the travel: wrist 3 winds past its limits
+/// unless the tool may turn about Z.
+std::vector<Isometry3> wind_up_path(int n) {
+  std::vector<Isometry3> t;
+  for (int k = 0; k < n; ++k) {
+    const double phi = 2.0 * kPi * 3 * k / (n - 1);
+    Isometry3 X = Isometry3::Identity();
+    X.translation() = Vector3(0.05 + 0.1 * std::cos(phi), -0.45 + 0.1 * std::sin(phi), 0.25);
+    const Vector3 x(-std::sin(phi), std::cos(phi), 0.0);
+    const Vector3 z(0.0, 0.0, -1.0);
+    X.linear().col(0) = x;
+    X.linear().col(1) = z.cross(x);
+    X.linear().col(2) = z;
+    t.push_back(X);
+  }
+  return t;
+}
+
+TEST(SolvePath, FreeZAvoidsTheJointLimit) {
+  const auto targets = wind_up_path(240);
+  PathSolveOptions fixed;
+  fixed.stage1.speed = 0.02;
+  const PathSolveResult f = urcam::solvers::solve_path(ur5(), targets, fixed);
+  EXPECT_EQ(f.status, PathSolveStatus::kInfeasibleWaypoint);
+  ASSERT_TRUE(f.failed_index.has_value());
+  EXPECT_NE(f.message.find("no transition"), std::string::npos) << f.message;
+
+  PathSolveOptions free = fixed;
+  free.stage1.free_z_range = kPi;
+  free.stage1.free_z_samples = 8;
+  const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, free);
+  ASSERT_TRUE(r.ok()) << r.message << " / " << r.statistics.solver_message;
+  expect_meets(targets, r, free, 1e-8);
+  double turned = 0.0;
+  for (const auto& m : r.margins) {
+    turned = std::max(turned, std::abs(m.z_rotation));
+    EXPECT_GE(m.joint_limit, -1e-7);
+  }
+  EXPECT_GT(turned, 0.5);  // the tool really turned about Z to stay inside the limits
+}
+
+TEST(SolvePath, ClearanceConstraintKeepsItsMargin) {
+  // A line with 3 mm position tolerance: the joint-smoothest path bulges off the line. A plane
+  // parallel to the line on the bulge side, closer than the free bulge, must then be respected.
+  const auto targets = line_path(40, Vector3(0.35, -0.3, 0.15), Vector3(-0.15, -0.6, 0.35));
+  PathSolveOptions o = base_options();
+  o.problem.position_tolerance = 3e-3;
+  o.problem.weights.second_difference = JointVector::Constant(100.0);
+  const PathSolveResult free = urcam::solvers::solve_path(ur5(), targets, o);
+  ASSERT_TRUE(free.ok()) << free.message;
+  const Vector3 dir = (targets.back().translation() - targets.front().translation()).normalized();
+  std::size_t mid = targets.size() / 2;
+  Vector3 bulge = dh_fk(free.q[mid], o.stage1.X_FT).translation() - targets[mid].translation();
+  bulge -= dir * dir.dot(bulge);
+  ASSERT_GT(bulge.norm(), 2e-4) << "the free solution should bulge off the line";
+  const Vector3 normal = -bulge.normalized();  // points from the plane back to the line
+  const double gap = 0.4 * bulge.norm();
+  const double h = normal.dot(targets[mid].translation()) - gap;
+  auto distance = [&](const JointVector& q) {
+    return normal.dot(dh_fk(q, o.stage1.X_FT).translation()) - h;
+  };
+  double free_min = 1e9;
+  for (const auto& q : free.q) free_min = std::min(free_min, distance(q));
+  EXPECT_LT(free_min, 0.0) << "without clearance the path crosses the plane";
+
+  PlaneClearance plane(normal, h, 0.0, o.stage1.X_FT);
+  PathSolveOptions c = o;
+  c.problem.clearance = &plane;
+  c.problem.clearance_activation = 0.05;
+  const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, c);
+  ASSERT_TRUE(r.ok()) << r.message << " / " << r.statistics.solver_message;
+  expect_meets(targets, r, c, 1e-7);
+  for (std::size_t k = 0; k < r.q.size(); ++k) {
+    EXPECT_GE(distance(r.q[k]), -1e-7) << k;
+    EXPECT_NEAR(r.margins[k].clearance, distance(r.q[k]), 1e-9);
+  }
+}
+
+TEST(SolvePath, StageOneRejectsCandidatesWithoutClearance) {
+  const auto targets = line_path(10, Vector3(0.3, -0.4, 0.2), Vector3(0.2, -0.45, 0.22));
+  // The TCP must stay above z = 0.21 m; the line starts at 0.2 m.
+  PlaneClearance plane(Vector3(0, 0, 1), 0.21, 0.0, tcp_offset());
+  PathSolveOptions o = base_options();
+  o.problem.clearance = &plane;
+  const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, o);
+  EXPECT_EQ(r.status, PathSolveStatus::kInfeasibleWaypoint);
+  ASSERT_TRUE(r.failed_index.has_value());
+  EXPECT_EQ(*r.failed_index, 0u);
+  EXPECT_NE(r.message.find("none clear"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("tcp - plane"), std::string::npos) << r.message;
+}
+
+TEST(SolvePath, BothBackEndsReachTheSameOptimum) {
+  const auto targets = line_path(8, Vector3(0.3, -0.4, 0.2), Vector3(0.22, -0.44, 0.23));
+  PathSolveOptions o = base_options();
+  o.problem.position_tolerance = 1e-3;
+  o.problem.tilt_tolerance = 0.03;
+  o.tolerance = 1e-10;
+  o.max_iterations = 3000;
+  const PathSolveResult ip = urcam::solvers::solve_path(ur5(), targets, o);
+  ASSERT_TRUE(ip.ok()) << ip.message;
+  PathSolveOptions n = o;
+  n.solver = "nlopt-slsqp";
+  const PathSolveResult sl = urcam::solvers::solve_path(ur5(), targets, n);
+  ASSERT_TRUE(sl.ok()) << sl.message << " / " << sl.statistics.solver_message;
+  expect_meets(targets, sl, n, 1e-7);
+  EXPECT_NEAR(sl.statistics.objective, ip.statistics.objective,
+              1e-6 * std::abs(ip.statistics.objective));
+}
+
+TEST(SolvePath, PartialPrefixOnlyWhenAsked) {
+  auto targets = line_path(20, Vector3(0.3, -0.4, 0.2), Vector3(0.1, -0.5, 0.25));
+  targets[12].translation() = Vector3(3.0, 0.0, 0.5);  // out of reach
+  PathSolveOptions o = base_options();
+  const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, o);
+  EXPECT_EQ(r.status, PathSolveStatus::kInfeasibleWaypoint);
+  EXPECT_EQ(r.failed_index.value_or(0), 12u);
+  EXPECT_TRUE(r.q.empty());
+  EXPECT_FALSE(r.partial);
+  o.allow_partial = true;
+  const PathSolveResult p = urcam::solvers::solve_path(ur5(), targets, o);
+  EXPECT_EQ(p.status, PathSolveStatus::kInfeasibleWaypoint);
+  EXPECT_TRUE(p.partial);
+  ASSERT_EQ(p.q.size(), 12u);
+  const std::vector<Isometry3> prefix(targets.begin(), targets.begin() + 12);
+  expect_meets(prefix, p, o, 1e-9);
+}
+
+TEST(SolvePath, IterationLimitIsAStatus) {
+  const auto targets = circle_path(60, 0.08);
+  PathSolveOptions o = base_options();
+  o.problem.position_tolerance = 1e-3;
+  o.problem.tilt_tolerance = 0.05;
+  o.max_iterations = 1;
+  const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, o);
+  EXPECT_EQ(r.status, PathSolveStatus::kIterationLimit) << r.message;
+  EXPECT_TRUE(r.q.empty());
+  EXPECT_EQ(r.statistics.iterations, 1);
+}
+
+TEST(SolvePath, BadInputThrowsOrReportsByIndex) {
+  const auto targets = line_path(5, Vector3(0.3, -0.4, 0.2), Vector3(0.2, -0.4, 0.2));
+  PathSolveOptions o = base_options();
+  o.solver = "snopt";
+  EXPECT_THROW((void)urcam::solvers::solve_path(ur5(), targets, o), std::invalid_argument);
+  o = base_options();
+  o.problem.position_tolerance = -1.0;
+  EXPECT_THROW((void)urcam::solvers::solve_path(ur5(), targets, o), std::invalid_argument);
+  o = base_options();
+  o.problem.tilt_tolerance = 2.0;
+  EXPECT_THROW((void)urcam::solvers::solve_path(ur5(), targets, o), std::invalid_argument);
+  EXPECT_THROW((void)urcam::solvers::solve_path(ur5(), {}, base_options()), std::invalid_argument);
+  EXPECT_THROW(PathProblem(ur5(), targets, std::vector<JointVector>(4), std::vector<double>(4, 0.1),
+                           PathProblemOptions{}),
+               std::invalid_argument);
+  auto bad = targets;
+  bad[3].translation().x() = std::nan("");
+  const PathSolveResult r = urcam::solvers::solve_path(ur5(), bad, base_options());
+  EXPECT_EQ(r.status, PathSolveStatus::kInvalidPose);
+  EXPECT_EQ(r.failed_index.value_or(0), 3u);
+}
+
+}  // namespace

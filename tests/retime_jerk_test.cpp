@@ -1,0 +1,149 @@
+// urcam::solvers::retime_with_jerk: finite-difference check of the NLP's derivatives, the anchor
+// path under a jerk limit (jerk, speed and acceleration at 1 kHz on the output; slower than the
+// time-optimal warm start, which breaks the jerk limit), bad input.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "urcam/core/retime.hpp"
+#include "urcam/solvers/derivative_check.hpp"
+#include "urcam/solvers/retime_jerk.hpp"
+
+namespace urcam {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kRetimeDir = fs::path(URCAM_SHARED_DATA_DIR) / "retime";
+
+/// The anchor's 10 waypoints (empty when the shared data is absent).
+Trajectory anchor_path() {
+  Trajectory t;
+  std::ifstream in(kRetimeDir / "toppra_path_waypoints.csv");
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    std::stringstream ss(line);
+    std::string cell;
+    std::getline(ss, cell, ',');
+    JointVector q;
+    for (int j = 0; j < kNumJoints; ++j) {
+      std::getline(ss, cell, ',');
+      q[j] = std::stod(cell);
+    }
+    Waypoint w;
+    w.move = MoveType::kMoveJ;
+    w.q = q;
+    t.waypoints.push_back(w);
+  }
+  return t;
+}
+
+/// A smooth 5-waypoint path of all six joints (no shared data needed).
+Trajectory wave_path() {
+  Trajectory t;
+  for (int k = 0; k < 5; ++k) {
+    JointVector q;
+    for (int j = 0; j < kNumJoints; ++j) q[j] = 0.3 * std::sin(0.7 * k + j) + 0.1 * k;
+    Waypoint w;
+    w.move = MoveType::kMoveJ;
+    w.q = q;
+    t.waypoints.push_back(w);
+  }
+  return t;
+}
+
+RetimeOptions limits(std::size_t n, double jmax) {
+  RetimeOptions o;
+  o.max_velocity = JointVector::Constant(3.15);
+  o.max_acceleration = JointVector::Constant(15.0);
+  o.max_jerk = JointVector::Constant(jmax);
+  o.grid_intervals = n;
+  return o;
+}
+
+TEST(RetimeJerk, DerivativesMatchFiniteDifferences) {
+  const Trajectory path = wave_path();
+  RetimeOptions o = limits(40, 50.0);
+  const RetimeResult warm = retime(path, o);
+  ASSERT_TRUE(warm.ok()) << warm.message;
+  solvers::JerkRetimeProblem problem(retime_path_spline(path, o.knots), o, warm.grid_b, 0.02);
+  // A point strictly inside the bounds, with random multipliers for the Hessian.
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> uni(0.3, 0.9);
+  Eigen::VectorXd x(problem.num_variables());
+  for (int i = 0; i < x.size(); ++i) {
+    x[i] =
+        (i == 0 || i + 1 == x.size()) ? 0.0 : uni(rng) * warm.grid_b[static_cast<std::size_t>(i)];
+  }
+  // The ends are fixed at 0 (rest): difference only the inner variables by keeping them > 0;
+  // central differences at a zero end would leave the domain, so shift the ends slightly.
+  x[0] = 1e-3 * x[1];
+  x[x.size() - 1] = 1e-3 * x[x.size() - 2];
+  solvers::DerivativeCheckOptions dc;
+  std::uniform_real_distribution<double> lam(-1.0, 1.0);
+  dc.lambda.resize(problem.num_constraints());
+  for (int i = 0; i < dc.lambda.size(); ++i) dc.lambda[i] = lam(rng);
+  dc.objective_factor = 0.7;
+  const solvers::DerivativeCheckResult r = solvers::check_derivatives(problem, x, dc);
+  ASSERT_TRUE(r.evaluated) << r.message;
+  std::printf("FD errors: gradient %.3g, Jacobian %.3g, Hessian %.3g\n", r.gradient.error,
+              r.jacobian.error, r.hessian.error);
+  // Central differences of 1 / sqrt(b) near the small end values carry ~1e-6 truncation.
+  EXPECT_LT(r.gradient.error, 1e-5);
+  EXPECT_LT(r.jacobian.error, 1e-6);
+  EXPECT_LT(r.hessian.error, 1e-5);
+}
+
+TEST(RetimeJerk, AnchorHoldsJerkAt1kHz) {
+  const Trajectory path = anchor_path();
+  if (path.waypoints.empty()) {
+    GTEST_SKIP() << "shared retime data not found in " << kRetimeDir.string();
+  }
+  constexpr double kJmax = 100.0;
+  const RetimeOptions o = limits(2400, kJmax);
+  // Without the jerk stage the time-optimal law breaks a 100 rad/s^3 limit many times over.
+  const RetimeResult plain = retime(path, o);
+  ASSERT_TRUE(plain.ok()) << plain.message;
+  EXPECT_GT(plain.stats.max_jerk_ratio_1khz, 2.0);
+  const solvers::JerkRetimeResult r = solvers::retime_with_jerk(path, o);
+  ASSERT_TRUE(r.ok()) << r.timing.message;
+  const RetimeStats& s = r.timing.stats;
+  std::printf(
+      "jerk %g: duration %.6f s (no jerk limit %.6f s), %d Ipopt iterations, %.1f ms; "
+      "1 kHz v %.6f a %.6f j %.6f (unlimited: j %.3f), scaled %d\n",
+      kJmax, s.duration, r.warm_start_duration, r.iterations, 1e3 * r.solve_seconds,
+      s.max_velocity_ratio_1khz, s.max_acceleration_ratio_1khz, s.max_jerk_ratio_1khz,
+      plain.stats.max_jerk_ratio_1khz, r.scaled_passes);
+  EXPECT_GE(s.duration, r.warm_start_duration);
+  EXPECT_LT(s.duration, 2.0 * r.warm_start_duration);
+  EXPECT_LE(s.max_velocity_ratio_1khz, 1.0 + 1e-6);
+  EXPECT_LE(s.max_acceleration_ratio_1khz, 1.0 + 1e-3);
+  EXPECT_LE(s.max_jerk_ratio_1khz, 1.0 + 1e-3);
+  // Not needlessly slow: the jerk limit is nearly reached.
+  EXPECT_GT(s.max_jerk_ratio_1khz, 0.9);
+  EXPECT_LE(s.max_velocity_ratio, 1.0 + 1e-9);
+  EXPECT_LE(s.max_acceleration_ratio, 1.0 + 1e-9);
+}
+
+TEST(RetimeJerk, NeedsJerkLimits) {
+  RetimeOptions o = limits(100, 10.0);
+  o.max_jerk.reset();
+  const solvers::JerkRetimeResult r = solvers::retime_with_jerk(wave_path(), o);
+  EXPECT_EQ(r.timing.status, RetimeStatus::kInvalidInput);
+  EXPECT_EQ(r.timing.message, "max_jerk: expected jerk limits, got none");
+  o = limits(100, 0.0);
+  const solvers::JerkRetimeResult z = solvers::retime_with_jerk(wave_path(), o);
+  EXPECT_EQ(z.timing.status, RetimeStatus::kInvalidInput);
+  EXPECT_EQ(z.timing.message, "max_jerk: joint 1 is 0, expected a finite value > 0");
+}
+
+}  // namespace
+}  // namespace urcam
