@@ -8,3 +8,8 @@ target_compile_definitions(cli_test PRIVATE
   URCAM_CLI_EXE="$<TARGET_FILE:urcam>"
   URCAM_ROBOTS_DATA_DIR="${PROJECT_SOURCE_DIR}/robots/data"
   URCAM_PROJECT_VERSION="${PROJECT_VERSION}")
+# docs/cli.md is generated from the built program's --help (scripts/generate-cli-reference.sh):
+# this test fails when the two differ, so the reference cannot drift.
+add_test(NAME cli_reference_is_current
+  COMMAND bash -c "diff -u \"$1\" <(\"$2\" \"$3\")" _ ${PROJECT_SOURCE_DIR}/docs/cli.md
+    ${PROJECT_SOURCE_DIR}/scripts/generate-cli-reference.sh $<TARGET_FILE:urcam>)

@@ -129,6 +129,22 @@ TEST(PlanCli, TumblerExampleFollowsTheCylinder) {
   }
 }
 
+TEST(PlanCli, HtmlFlagWritesTheOfflinePage) {
+  TempDir out("plan_html");
+  const auto r = run_urcam({"plan", (kExamples / "tumbler" / "job.yaml").string(), "-o",
+                            out.path().string(), "--quiet", "--html"});
+  if (r.exit_code == 4 && r.err.find("built without the viewer") != std::string::npos) {
+    GTEST_SKIP() << "the viewer's JavaScript was not built (tools/web/node_modules missing)";
+  }
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  const std::string page = read_text(out.path("report.html"));
+  EXPECT_TRUE(page.starts_with("<!DOCTYPE html>")) << page.substr(0, 80);
+  // One self-contained file: no external script or stylesheet.
+  EXPECT_EQ(page.find("<script src="), std::string::npos);
+  EXPECT_EQ(page.find("<link rel=\"stylesheet\""), std::string::npos);
+  EXPECT_GT(page.size(), 100000u);
+}
+
 TEST(PlanCli, GlueBeadExampleHoldsTheSpeedAwayFromCorners) {
   TempDir out("plan_glue");
   const nlohmann::json report = plan_example("glue_bead", out);
@@ -136,14 +152,30 @@ TEST(PlanCli, GlueBeadExampleHoldsTheSpeedAwayFromCorners) {
   EXPECT_NEAR(report["summary"]["process_length_m"].get<double>(), 0.92, 1e-9);
   const std::string program = read_text(out.path("program.script"));
   EXPECT_NE(program.find("set_tool_digital_out(0, True)"), std::string::npos);
-  // The speed drops below 20 mm/s only at the start, the four corners and the end, and there by
-  // at most a few percent.
+  // The speed drops below 20 mm/s only where the bead starts and ends (the tool turns there from
+  // the vertical approach / into the vertical retract) and at the three corners in between, by
+  // a few percent.
   const auto& retime = report["stages"][3]["metrics"];
-  EXPECT_LE(retime["process_speed_shortfalls"].size(), 6u);
-  for (const auto& s : retime["process_speed_shortfalls"]) {
-    EXPECT_GT(s["min_speed_m_s"].get<double>(), 0.018);
+  const auto& shortfalls = retime["process_speed_shortfalls"];
+  ASSERT_EQ(shortfalls.size(), 5u) << shortfalls.dump();
+  for (std::size_t i = 1; i + 1 < shortfalls.size(); ++i) {
+    EXPECT_GT(shortfalls[i]["min_speed_m_s"].get<double>(), 0.018) << i;
   }
   EXPECT_LE(retime["max_tcp_speed_ratio_1khz"].get<double>(), 1.0 + 1e-6);
+  // The 20 mm approach runs at the travel speed (250 mm/s, from rest): far quicker than the
+  // 1 s it would take at the bead speed.
+  const urcam::Trajectory t = urcam::read_trajectory_csv(out.path("trajectory.csv"));
+  std::size_t first_bead = 0;
+  while (first_bead < t.waypoints.size() && !t.waypoints[first_bead].process.value_or(false)) {
+    ++first_bead;
+  }
+  ASSERT_GT(first_bead, 1u);
+  // The approach ends at the bead's first point, the row before the first process row.
+  const urcam::Waypoint& start = t.waypoints[first_bead - 1];
+  EXPECT_NEAR((start.X_BT().translation() - t.waypoints[0].X_BT().translation()).norm(), 0.02,
+              1e-9);
+  EXPECT_LT(*start.t - *t.waypoints[0].t, 0.5);
+  EXPECT_GT(*start.t - *t.waypoints[0].t, 0.02 / 0.25);
 }
 
 TEST(PlanCli, FilletWeldExampleKeepsTheTorchClear) {

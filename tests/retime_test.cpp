@@ -393,6 +393,50 @@ TEST(RetimeProcessSpeed, OnlyProcessSegmentsAreReported) {
   EXPECT_LE(r.speed_shortfalls[0].first_waypoint, 100U);
 }
 
+TEST(RetimeProcessSpeed, PerSegmentCapsHoldOnEachSegment) {
+  // The corner path with the first leg at 100 mm/s (travel) and the second at 50 mm/s (bead):
+  // the TCP speed measured from FK of the output equals each leg's own cap away from the ends
+  // and the corner, and never exceeds it.
+  CornerCase c = corner_case();
+  ASSERT_FALSE(HasFailure());
+  const std::size_t n = c.path.waypoints.size();
+  RetimeOptions o;
+  o.max_acceleration = JointVector::Constant(2.0);
+  o.max_tcp_speed = 0.05;
+  o.robot = &c.model;
+  o.grid_intervals = 8000;
+  o.sample_period = 1e-3;
+  o.segment_tcp_speed.assign(n - 1, 0.05);
+  for (std::size_t k = 0; k < 100; ++k) o.segment_tcp_speed[k] = 0.1;
+  const RetimeResult r = retime(c.path, o);
+  ASSERT_TRUE(r.ok()) << r.message;
+  // 100 mm at 100 mm/s plus 100 mm at 50 mm/s: a little over 3 s.
+  EXPECT_GT(r.stats.duration, 3.0);
+  EXPECT_LT(r.stats.duration, 3.6);
+  EXPECT_LE(r.stats.max_tcp_speed_ratio_1khz, 1.0 + 1e-6);
+  const auto& rows = r.samples.waypoints;
+  const double t_corner = *r.trajectory.waypoints[100].t;
+  double first_leg = 0.0;
+  double second_leg = 0.0;
+  for (std::size_t k = 1; k + 1 < rows.size(); ++k) {
+    const double t = *rows[k].t;
+    const double v = (c.model.forward(*rows[k + 1].q).translation() -
+                      c.model.forward(*rows[k - 1].q).translation())
+                         .norm() /
+                     (*rows[k + 1].t - *rows[k - 1].t);
+    if (t > 0.4 && t < t_corner - 0.4) first_leg = std::max(first_leg, std::abs(v - 0.1));
+    if (t > t_corner + 0.4 && t < r.stats.duration - 0.4) {
+      second_leg = std::max(second_leg, std::abs(v - 0.05));
+    }
+  }
+  EXPECT_LT(first_leg, 1e-4);
+  EXPECT_LT(second_leg, 1e-4);
+  o.segment_tcp_speed.pop_back();
+  const RetimeResult bad = retime(c.path, o);
+  EXPECT_EQ(bad.status, RetimeStatus::kInvalidInput);
+  EXPECT_EQ(bad.message, "segment_tcp_speed: expected 200 values (one per segment), got 199");
+}
+
 TEST(RetimeBadInput, Limits) {
   const Trajectory path = single_joint(1.0);
   RetimeOptions o;

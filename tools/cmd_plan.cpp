@@ -19,6 +19,7 @@
 #include "cli_parse.hpp"
 #include "cli_robot.hpp"
 #include "urcam/core/file_io.hpp"
+#include "urcam/core/html_report.hpp"
 #include "urcam/core/job_file.hpp"
 #include "urcam/core/mesh.hpp"
 #include "urcam/core/pose.hpp"
@@ -44,6 +45,7 @@ struct PlanArgs {
   bool json = false;
   bool timings = false;
   bool print_reference = false;
+  bool html = false;
 };
 
 /// Progress on stderr: one rewritten line per stage with percent and an ETA from the stage's
@@ -205,6 +207,35 @@ int run_plan(const PlanArgs& a, std::ostream& out) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
+  // The HTML page of the plan (urcam view's page, with the job's TCP, part and failures).
+  std::string html;
+  if (a.html && r.ok()) {
+    HtmlReportOptions ho;
+    ho.title = "urcam plan: " + fs::path(a.job).filename().string();
+    ho.source = "trajectory.csv";
+    ho.X_FT = pose_from_vector(job.tool.tcp);
+    MeshLoadResult part;
+    if (!job.part.mesh.empty()) {
+      MeshLoadOptions lo;
+      lo.units = job.part.units == "cm"   ? LengthUnit::kCentimetre
+                 : job.part.units == "m"  ? LengthUnit::kMetre
+                 : job.part.units == "in" ? LengthUnit::kInch
+                                          : LengthUnit::kMillimetre;
+      lo.up = job.part.up == "y" ? UpAxis::kY : UpAxis::kZ;
+      part = load_stl(job.part.mesh, lo);
+      if (part.ok()) {
+        ho.part = &part.mesh;
+        ho.X_BP = pose_from_vector(job.part.pose);
+      }
+    }
+    const HtmlReport page = build_html_report(*loaded, r.trajectory, ho);
+    if (!page.ok()) {
+      return fail(std::cerr, "--html: " + page.message + " (nothing written to OUTDIR)",
+                  kPlanExitInternal);
+    }
+    html = page.html;
+  }
+
   // Everything is in memory: the files appear together at the end, each written atomically,
   // so an interrupted run leaves none (or the previous run's) behind.
   try {
@@ -212,6 +243,7 @@ int run_plan(const PlanArgs& a, std::ostream& out) {
       write_file_atomically(outdir / "trajectory.csv", r.trajectory_csv);
       write_file_atomically(outdir / "program.script", r.program);
       for (const auto& [name, bytes] : r.previews) write_file_atomically(outdir / name, bytes);
+      if (!html.empty()) write_file_atomically(outdir / "report.html", html);
     }
     write_file_atomically(outdir / "report.json", r.report_json);
   } catch (const std::exception& e) {
@@ -273,6 +305,8 @@ CommandRunner add_plan_command(CLI::App& app) {
   cmd->add_flag("--json", a->json, "Print a one-object JSON summary on stdout");
   cmd->add_flag("--timings", a->timings,
                 "Put stage wall times into report.json (then it differs from run to run)");
+  cmd->add_flag("--html", a->html,
+                "Also write OUTDIR/report.html: the offline 3D simulation of the plan (urcam view)");
   cmd->add_flag("--print-reference", a->print_reference,
                 "Print the job-file key reference (Markdown) and stop");
   cmd->footer(

@@ -19,7 +19,7 @@ inline constexpr int kPlanExitInternal = 4;
 
 /// Registers `urcam plan JOB.yaml -o OUTDIR [--set key=value ...] [--speed V] [--solver S]
 /// [--max-iter N] [--tolerance L] [--move M] [--frame F] [--blend B] [--dump-config] [--quiet]
-/// [--json] [--timings] [--print-reference]`.
+/// [--json] [--timings] [--html] [--print-reference]`.
 CommandRunner add_plan_command(CLI::App& app);
 
 }  // namespace urcam::cli

@@ -49,8 +49,9 @@ constexpr std::array<JobKey, 55> kKeys = {{
      "TCP in the flange frame [x, y, z, rx, ry, rz] (e.g. [0, 0, 150 mm, 0, 0, 0] for a 150 mm "
      "pen); written to the program with set_tcp."},
     {"tool.geometry", K::kString, "", "", 0, 0, false,
-     "Collision geometry in the flange frame: cylinder:R,L, cone:R1,R2,L or mesh:FILE; empty: "
-     "no tool body."},
+     "Collision geometry in the flange frame: cylinder:R,L, cone:R1,R2,L, capsule:R,L, "
+     "box:SX,SY,SZ or mesh:FILE (relative to the job file, mm). Set: the job is planned with "
+     "collision checks (robot links, tool, part); empty: no checks."},
     {"tool.tip_allowance", K::kLength, "0", "", 0, 1, false,
      "Length of tool near the TCP that may touch the part (pen, contact nozzle)."},
     // part

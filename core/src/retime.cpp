@@ -348,7 +348,7 @@ class Retimer {
           const auto tcp_ratio = [&](double sr) {
             spline_.evaluate_on(k, sr, tq_, tdq_, tddq_);
             const double br = std::max(x + 2.0 * a * (sr - s0), 0.0);
-            return tcp_rate(tq_, tdq_) * std::sqrt(br) / *o_.max_tcp_speed;
+            return tcp_rate(tq_, tdq_) * std::sqrt(br) / tcp_cap(k);
           };
           constexpr int kSamples = 16;
           int best = 0;
@@ -472,6 +472,11 @@ class Retimer {
     return false;
   }
 
+  /// The TCP speed cap of spline piece (= segment) `piece` (m/s).
+  [[nodiscard]] double tcp_cap(std::size_t piece) const {
+    return o_.segment_tcp_speed.empty() ? *o_.max_tcp_speed : o_.segment_tcp_speed[piece];
+  }
+
   void fill_sample(std::size_t piece, double s, Sample& out) {
     spline_.evaluate_on(piece, s, tq_, out.dq, out.ddq);
     double w = 0.0;
@@ -480,7 +485,7 @@ class Retimer {
       w = std::max(w, r * r);
     }
     if (o_.max_tcp_speed) {
-      const double r = tcp_rate(tq_, out.dq) / *o_.max_tcp_speed;
+      const double r = tcp_rate(tq_, out.dq) / tcp_cap(piece);
       w = std::max(w, r * r);
     }
     out.w = w;
@@ -617,6 +622,22 @@ RetimeResult retime_impl(const Trajectory& path, const RetimeOptions& o,
     }
     if (o.robot == nullptr) return invalid("max_tcp_speed: needs a robot model (robot is null)");
     if (!o.tcp.allFinite()) return invalid("tcp: expected finite numbers");
+  }
+  if (!o.segment_tcp_speed.empty()) {
+    if (!o.max_tcp_speed) return invalid("segment_tcp_speed: needs max_tcp_speed");
+    if (o.segment_tcp_speed.size() + 1 != path.waypoints.size()) {
+      return invalid("segment_tcp_speed: expected " +
+                     std::to_string(path.waypoints.size() > 0 ? path.waypoints.size() - 1 : 0) +
+                     " values (one per segment), got " +
+                     std::to_string(o.segment_tcp_speed.size()));
+    }
+    for (std::size_t k = 0; k < o.segment_tcp_speed.size(); ++k) {
+      const double v = o.segment_tcp_speed[k];
+      if (!std::isfinite(v) || !(v > 0.0)) {
+        return invalid("segment_tcp_speed: segment " + std::to_string(k) +
+                       " expected a finite value > 0, got " + number_text(v));
+      }
+    }
   }
   if (o.max_jerk) {
     if (std::string m = check_limits("max_jerk", *o.max_jerk); !m.empty()) return invalid(m);
@@ -844,11 +865,13 @@ RetimeResult retime_impl(const Trajectory& path, const RetimeOptions& o,
       const Vector3 v = J.topRows<3>() * dqs;
       const Vector3 w = J.bottomRows<3>() * dqs;
       const Vector3 r = ws.X_BT.linear() * o.tcp.head<3>();
-      const double ratio = (v + w.cross(r)).norm() * sd / *o.max_tcp_speed;
+      const double cap =
+          o.segment_tcp_speed.empty() ? *o.max_tcp_speed : o.segment_tcp_speed[piece];
+      const double ratio = (v + w.cross(r)).norm() * sd / cap;
       tcp1k = std::max(tcp1k, ratio);
       // Segment `piece` runs from waypoint piece to piece + 1 (no merged points).
       if (process_segment[piece] && ratio < 1.0 - o.process_speed_tolerance) {
-        const double speed = ratio * *o.max_tcp_speed;
+        const double speed = ratio * cap;
         std::vector<SpeedShortfall>& out = result.speed_shortfalls;
         // Contiguous samples, or a range sharing a waypoint with the last one (the dips of
         // ~1e-5 that the grid's chattering leaves next to a limited stretch), extend it.

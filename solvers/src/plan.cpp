@@ -456,6 +456,14 @@ class Runner {
     o.max_velocity = limits_.velocity;
     o.max_acceleration = limits_.acceleration;
     o.max_tcp_speed = job_.process.speed;
+    // The bead at the process speed; approach, retract, travel and home moves at the travel
+    // speed (a segment belongs to the waypoint it leads into).
+    o.segment_tcp_speed.resize(traj_.waypoints.size() > 0 ? traj_.waypoints.size() - 1 : 0);
+    for (std::size_t k = 0; k < o.segment_tcp_speed.size(); ++k) {
+      o.segment_tcp_speed[k] = traj_.waypoints[k + 1].process.value_or(false)
+                                   ? job_.process.speed
+                                   : job_.process.travel_speed;
+    }
     o.robot = &robot_;
     o.tcp = job_.tool.tcp;
     o.knots = KnotSpacing::kChordLength;

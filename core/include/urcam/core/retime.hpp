@@ -45,6 +45,12 @@ struct RetimeOptions {
   /// is enforced at the grid's sample points, checked per interval by sampling plus golden
   /// section, and sampled at 1 kHz on the output (not proven in closed form).
   std::optional<double> max_tcp_speed;
+  /// Optional per-segment TCP speed caps (m/s, finite, > 0), one per segment k → k + 1 (size =
+  /// waypoints − 1), used instead of `max_tcp_speed` on each segment (which must be set): e.g.
+  /// the process speed on the bead and a faster travel speed on approach, retract and travel
+  /// moves. Empty (default): `max_tcp_speed` everywhere. Shortfalls are reported against the
+  /// segment's own cap.
+  std::vector<double> segment_tcp_speed;
   /// Robot used for the TCP speed (forward kinematics, Jacobian). Not owned; must outlive the call.
   const RobotModel* robot = nullptr;
   /// TCP in the flange frame (URScript pose), for `max_tcp_speed`.
