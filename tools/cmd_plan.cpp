@@ -305,8 +305,9 @@ CommandRunner add_plan_command(CLI::App& app) {
   cmd->add_flag("--json", a->json, "Print a one-object JSON summary on stdout");
   cmd->add_flag("--timings", a->timings,
                 "Put stage wall times into report.json (then it differs from run to run)");
-  cmd->add_flag("--html", a->html,
-                "Also write OUTDIR/report.html: the offline 3D simulation of the plan (urcam view)");
+  cmd->add_flag(
+      "--html", a->html,
+      "Also write OUTDIR/report.html: the offline 3D simulation of the plan (urcam view)");
   cmd->add_flag("--print-reference", a->print_reference,
                 "Print the job-file key reference (Markdown) and stop");
   cmd->footer(

@@ -11,6 +11,9 @@
 #include <stdexcept>
 #include <utility>
 
+#include <coin/IpoptConfig.h>
+#include <fcl/config.h>
+#include <nlopt.h>
 #include <nlohmann/json.hpp>
 
 #include "urcam/core/branch_choice.hpp"
@@ -570,6 +573,18 @@ class Runner {
   std::string report_json(const PlanResult& result) const {
     json j;
     j["urcam"] = request_.version;
+    int nlopt_major = 0;
+    int nlopt_minor = 0;
+    int nlopt_bugfix = 0;
+    nlopt_version(&nlopt_major, &nlopt_minor, &nlopt_bugfix);
+    j["versions"] = {
+        {"urcam", request_.version},
+        {"eigen", std::to_string(EIGEN_WORLD_VERSION) + "." + std::to_string(EIGEN_MAJOR_VERSION) +
+                      "." + std::to_string(EIGEN_MINOR_VERSION)},
+        {"ipopt", IPOPT_VERSION},
+        {"nlopt", std::to_string(nlopt_major) + "." + std::to_string(nlopt_minor) + "." +
+                      std::to_string(nlopt_bugfix)},
+        {"fcl", FCL_VERSION}};
     j["job"] = job_.file.filename().string();
     j["status"] = to_string(result.status);
     j["message"] = result.message;
