@@ -118,12 +118,7 @@ std::shared_ptr<const solvers::CollisionScene> job_scene(const JobConfig& job,
   spec.tool.tip_allowance = job.tool.tip_allowance;
   spec.margin = job.planner.collision_margin;
   if (!job.part.mesh.empty()) {
-    MeshLoadOptions lo;
-    lo.units = job.part.units == "cm"   ? LengthUnit::kCentimetre
-               : job.part.units == "m"  ? LengthUnit::kMetre
-               : job.part.units == "in" ? LengthUnit::kInch
-                                        : LengthUnit::kMillimetre;
-    lo.up = job.part.up == "y" ? UpAxis::kY : UpAxis::kZ;
+    const MeshLoadOptions lo = mesh_load_options(job.part);
     MeshLoadResult mesh = load_stl(job.part.mesh, lo);
     if (!mesh.ok()) throw UsageError(job.where("part.mesh") + "part.mesh: " + mesh.message);
     spec.part = std::make_shared<const TriangleMesh>(std::move(mesh.mesh));
@@ -216,12 +211,7 @@ int run_plan(const PlanArgs& a, std::ostream& out) {
     ho.X_FT = pose_from_vector(job.tool.tcp);
     MeshLoadResult part;
     if (!job.part.mesh.empty()) {
-      MeshLoadOptions lo;
-      lo.units = job.part.units == "cm"   ? LengthUnit::kCentimetre
-                 : job.part.units == "m"  ? LengthUnit::kMetre
-                 : job.part.units == "in" ? LengthUnit::kInch
-                                          : LengthUnit::kMillimetre;
-      lo.up = job.part.up == "y" ? UpAxis::kY : UpAxis::kZ;
+      const MeshLoadOptions lo = mesh_load_options(job.part);
       part = load_stl(job.part.mesh, lo);
       if (part.ok()) {
         ho.part = &part.mesh;

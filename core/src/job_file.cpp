@@ -739,6 +739,13 @@ JobConfig load_job_file(const std::filesystem::path& file, std::span<const std::
   return parse_job_file(text.str(), file, overrides);
 }
 
+MeshLoadOptions mesh_load_options(const JobPart& part) {
+  MeshLoadOptions o;
+  o.units = length_unit_from_name(part.units).value_or(LengthUnit::kMillimetre);
+  o.up = up_axis_from_name(part.up).value_or(UpAxis::kZ);
+  return o;
+}
+
 std::string job_file_reference_markdown() {
   std::string md;
   std::string section;

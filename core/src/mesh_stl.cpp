@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <system_error>
@@ -287,6 +288,20 @@ MeshLoadResult read_ascii(std::string_view bytes, std::string_view source,
 }
 
 }  // namespace
+
+std::optional<LengthUnit> length_unit_from_name(std::string_view name) {
+  if (name == "mm") return LengthUnit::kMillimetre;
+  if (name == "cm") return LengthUnit::kCentimetre;
+  if (name == "m") return LengthUnit::kMetre;
+  if (name == "in") return LengthUnit::kInch;
+  return std::nullopt;
+}
+
+std::optional<UpAxis> up_axis_from_name(std::string_view name) {
+  if (name == "z") return UpAxis::kZ;
+  if (name == "y") return UpAxis::kY;
+  return std::nullopt;
+}
 
 double metres_per_unit(LengthUnit unit) {
   switch (unit) {

@@ -179,12 +179,7 @@ class Runner {
   /// Picks on the part → surface path → tool poses, with approach and retract moves.
   void surface_source(json& m) {
     const JobPart& part = job_.part;
-    MeshLoadOptions lo;
-    lo.units = part.units == "cm"   ? LengthUnit::kCentimetre
-               : part.units == "m"  ? LengthUnit::kMetre
-               : part.units == "in" ? LengthUnit::kInch
-                                    : LengthUnit::kMillimetre;
-    lo.up = part.up == "y" ? UpAxis::kY : UpAxis::kZ;
+    const MeshLoadOptions lo = mesh_load_options(part);
     MeshLoadResult mesh = load_stl(part.mesh, lo);
     if (!mesh.ok()) throw StageFailure{PlanStatus::kBadInput, mesh.message, {}};
     m["mesh_triangles"] = mesh.report.triangles_kept;

@@ -18,6 +18,7 @@
 #include <string_view>
 #include <vector>
 
+#include "urcam/core/mesh.hpp"
 #include "urcam/core/types.hpp"
 
 namespace urcam {
@@ -187,6 +188,9 @@ struct JobConfig {
 /// Same from text; `file` names it in messages and anchors relative paths.
 [[nodiscard]] JobConfig parse_job_file(std::string_view text, const std::filesystem::path& file,
                                        std::span<const std::string> overrides = {});
+
+/// How the part's mesh file is read: `units` and `up` of the part section (validated values).
+[[nodiscard]] MeshLoadOptions mesh_load_options(const JobPart& part);
 
 /// The key table as Markdown (one table per section), the reference part of docs/job-file.md.
 [[nodiscard]] std::string job_file_reference_markdown();

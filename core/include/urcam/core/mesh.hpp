@@ -42,6 +42,13 @@ enum class UpAxis {
        ///< proper rotation: handedness and triangle orientation are kept)
 };
 
+/// The unit named "mm", "cm", "m" or "in" (as on the command line and in job files); empty for
+/// any other text.
+[[nodiscard]] std::optional<LengthUnit> length_unit_from_name(std::string_view name);
+
+/// The up axis named "z" or "y"; empty for any other text.
+[[nodiscard]] std::optional<UpAxis> up_axis_from_name(std::string_view name);
+
 /// Factor that converts `unit` to metres (e.g. 0.001 for kMillimetre).
 [[nodiscard]] double metres_per_unit(LengthUnit unit);
 
