@@ -23,7 +23,7 @@ add_library(urcam_core
   src/retime_spline.cpp
   src/mesh_stl.cpp
   src/mesh_build.cpp
-  src/surface_topology.cpp src/surface_geodesic.cpp src/surface_plane.cpp src/surface_path.cpp src/path_poses.cpp
+  src/surface_topology.cpp src/surface_geodesic.cpp src/surface_plane.cpp src/surface_path.cpp src/surface_seam.cpp src/path_poses.cpp
   src/branch_choice.cpp
   src/units.cpp
   src/job_file.cpp

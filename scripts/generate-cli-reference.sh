@@ -11,7 +11,7 @@ it differs from the built program. Numbers are SI unless a unit follows them (`1
 `50mm/s`). The job file of `urcam plan` is in [job-file.md](job-file.md), the CSV layout in
 [csv.md](csv.md), URScript output and checking in [urscript.md](urscript.md).
 HEAD
-for cmd in plan image mesh-info surface solve collide retime script check view pick fk ik robots; do
+for cmd in plan image mesh-info surface solve collide retime script check view pick bench fk ik robots; do
   printf '\n## urcam %s\n\n```\n' "$cmd"
   "$urcam" "$cmd" --help
   printf '```\n'

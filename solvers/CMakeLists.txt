@@ -18,6 +18,7 @@ add_library(urcam_solvers
   src/retime_jerk.cpp
   src/nlopt_solver.cpp
   src/plan.cpp
+  src/bench.cpp
   src/collision_scene.cpp
   src/collision_query.cpp
   src/mesh_query.cpp

@@ -112,6 +112,124 @@ TEST(SurfaceCli, PicksFileNodesAndMethods) {
   EXPECT_EQ(r.exit_code, 0) << describe(r);
 }
 
+/// Binary STL (mm) of an L bracket: profile (0,0) (60,0) (60,10) (10,10) (10,60) (0,60) in x–z,
+/// 100 mm along y in 5 slices; the inner corner is the line x = z = 10 mm.
+std::string l_bracket_stl() {
+  const std::array<std::array<float, 2>, 6> prof = {
+      {{0, 0}, {60, 0}, {60, 10}, {10, 10}, {10, 60}, {0, 60}}};
+  const int n = 5;
+  std::vector<std::array<float, 9>> tris;
+  auto p = [&](int i, int j) {
+    return std::array<float, 3>{prof[i % 6][0], 100.0F * static_cast<float>(j) / n, prof[i % 6][1]};
+  };
+  auto tri = [&](std::array<float, 3> a, std::array<float, 3> b, std::array<float, 3> c) {
+    tris.push_back({a[0], a[1], a[2], b[0], b[1], b[2], c[0], c[1], c[2]});
+  };
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < 6; ++i) {
+      tri(p(i, j), p(i + 1, j), p(i + 1, j + 1));
+      tri(p(i, j), p(i + 1, j + 1), p(i, j + 1));
+    }
+  }
+  for (int j : {0, n}) {
+    tri(p(0, j), p(1, j), p(2, j));
+    tri(p(0, j), p(2, j), p(3, j));
+    tri(p(0, j), p(3, j), p(4, j));
+    tri(p(0, j), p(4, j), p(5, j));
+  }
+  std::string s(80, ' ');
+  const auto count = static_cast<std::uint32_t>(tris.size());
+  put(s, &count, 4);
+  for (const auto& t : tris) {
+    const float normal[3] = {0, 0, 0};
+    put(s, normal, 12);
+    put(s, t.data(), 36);
+    s.append(2, '\0');
+  }
+  return s;
+}
+
+TEST(SurfaceCli, SeamFollowsTheLBracketCorner) {
+  TempDir dir("surface_cli");
+  const fs::path part = dir.path() / "l.stl";
+  write_text(part, l_bracket_stl());
+  const fs::path out = dir.path() / "seam.csv";
+  const std::vector<std::string> args = {
+      "surface", part.string(),    "--method", "seam",       "--pick", "10.5mm,20mm,10mm",
+      "--pick",  "10mm,90mm,11mm", "-o",       out.string(), "--step", "5mm"};
+  auto r = run_urcam(args);
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.out.find("method: seam"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("seam: 5 seam edges (0 contact edges between components), picks moved "
+                       "onto the seam by up to 1.000 mm"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("length: 70.000 mm"), std::string::npos) << r.out;
+  const Trajectory t = read_trajectory_csv(out);
+  ASSERT_EQ(t.waypoints.size(), 15U);  // 70 mm in 14 pieces of 5 mm
+  const Vector3 z_truth = -Vector3(1, 0, 1).normalized();
+  for (std::size_t i = 0; i < t.waypoints.size(); ++i) {
+    const Isometry3 X = t.waypoints[i].X_BT();
+    EXPECT_NEAR(X.translation().x(), 0.010, 1e-8) << i;  // on the corner (float32 file)
+    EXPECT_NEAR(X.translation().z(), 0.010, 1e-8) << i;
+    EXPECT_NEAR(X.translation().y(), 0.020 + 0.005 * static_cast<double>(i), 1e-8) << i;
+    EXPECT_LE((X.linear().col(2) - z_truth).norm(), 1e-9) << i;  // 45° to both plates
+    EXPECT_LE((X.linear().col(0) - Vector3::UnitY()).norm(), 1e-9) << i;
+  }
+  const fs::path out2 = dir.path() / "seam2.csv";
+  std::vector<std::string> args2 = args;
+  args2[9] = out2.string();
+  r = run_urcam(args2);
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_EQ(read_text(out), read_text(out2));
+  // A pick on the outer face, far from the corner: exit 2 naming it; nothing written.
+  const fs::path bad = dir.path() / "bad.csv";
+  r = run_urcam({"surface", part.string(), "--method", "seam", "--pick", "10mm,20mm,10mm", "--pick",
+                 "0,50mm,30mm", "-o", bad.string()});
+  EXPECT_EQ(r.exit_code, 2) << describe(r);
+  EXPECT_NE(r.err.find("pick 2 (0.000, 50.000, 30.000 mm) is 22.361 mm from the nearest "
+                       "concave feature edge (seam tolerance 2.000 mm)"),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(bad));
+  r = run_urcam({"surface", part.string(), "--method", "seam", "--pick", "10mm,20mm,12.5mm",
+                 "--pick", "10mm,50mm,10mm", "--seam-tolerance", "3mm", "-o", bad.string()});
+  EXPECT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.out.find("length: 30.000 mm"), std::string::npos) << r.out;
+}
+
+TEST(SurfaceCli, SeamRoundTheFilletWeldTubeFoot) {
+  // examples/fillet_weld/plate_tube.stl, found from the test data folder (tests/data).
+  const fs::path part = fs::path(URCAM_TEST_DATA_DIR).parent_path().parent_path() / "examples" /
+                        "fillet_weld" / "plate_tube.stl";
+  if (!fs::exists(part)) GTEST_SKIP() << "example part not found: " << part;
+  TempDir dir("surface_cli");
+  const fs::path out = dir.path() / "weld.csv";
+  const auto r = run_urcam({"surface", part.string(), "--method", "seam", "--pick", "25mm,0,1mm",
+                            "--pick", "0,25mm,1mm", "--pick", "-25mm,0,1mm", "-o", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  EXPECT_NE(r.out.find("seam: 96 seam edges (96 contact edges between components)"),
+            std::string::npos)
+      << r.out;
+  // Half the 96-gon of radius 25 mm: 48 · 50 sin(π/96) mm.
+  const double half = 48.0 * 50.0 * std::sin(M_PI / 96.0);
+  const auto at = r.out.find("length: ");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  EXPECT_NEAR(std::stod(r.out.substr(at + 8)), half, 5e-4) << r.out;  // printed to 0.001 mm
+  const Trajectory t = read_trajectory_csv(out);
+  ASSERT_GE(t.waypoints.size(), 40U);
+  for (std::size_t i = 0; i < t.waypoints.size(); ++i) {
+    const Isometry3 X = t.waypoints[i].X_BT();
+    const Vector3 p = X.translation();
+    EXPECT_NEAR(std::hypot(p.x(), p.y()), 0.025, 1.4e-5) << i;  // on the ring's chords
+    EXPECT_NEAR(p.z(), 0.0, 1e-9) << i;
+    const Vector3 z = X.linear().col(2);
+    EXPECT_NEAR(std::asin(-z.z()), M_PI / 4, 1e-9) << i;  // 45° to the plate
+    const Vector3 radial = Vector3(p.x(), p.y(), 0).normalized();
+    EXPECT_NEAR(std::acos(-z.dot(radial)), M_PI / 4, 0.5 * M_PI / 180) << i;  // and to the wall
+  }
+}
+
 TEST(SurfaceCli, BadInputsExitTwoNamingThePlace) {
   TempDir dir("surface_cli");
   const fs::path part = dir.path() / "box.stl";

@@ -629,6 +629,244 @@ TEST(SurfacePath, DeterministicAndBadInputs) {
   EXPECT_NE(none.message.find("picks 1 and 2"), std::string::npos) << none.message;
 }
 
+/// A closed L bracket (mm sizes): the profile (0,0) (a,0) (a,t) (t,t) (t,a) (0,a) in the x–z
+/// plane extruded along y over [0, len] in n slices, then rotated by R and moved by o. Its only
+/// concave edge is the inner corner x = z = t; the inner faces have normals +z (horizontal
+/// plate) and +x (vertical plate) before R.
+TriangleMesh l_bracket(double a, double t, double len, int n, const Matrix3& R, const Vector3& o,
+                       std::vector<Vector3>* raw = nullptr,
+                       std::vector<Triangle>* raw_t = nullptr) {
+  const std::array<std::array<double, 2>, 6> prof = {
+      {{0, 0}, {a, 0}, {a, t}, {t, t}, {t, a}, {0, a}}};
+  std::vector<Vector3> v;
+  std::vector<Triangle> tr;
+  for (int j = 0; j <= n; ++j) {
+    for (const auto& q : prof) v.push_back(o + R * Vector3(q[0], len * j / n, q[1]));
+  }
+  auto id = [](int i, int j) { return static_cast<std::uint32_t>(6 * j + (i % 6)); };
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < 6; ++i) {
+      tr.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      tr.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  }
+  for (int j : {0, n}) {  // end caps: two quads (0,1,2,3) and (0,3,4,5)
+    for (const auto& q : std::array<std::array<int, 4>, 2>{{{0, 1, 2, 3}, {0, 3, 4, 5}}}) {
+      tr.push_back({id(q[0], j), id(q[1], j), id(q[2], j)});
+      tr.push_back({id(q[0], j), id(q[2], j), id(q[3], j)});
+    }
+  }
+  if (raw != nullptr) *raw = v;
+  if (raw_t != nullptr) *raw_t = tr;
+  return build(std::move(v), tr);  // closed: oriented outward by signed volume
+}
+
+/// Angle (rad) between a direction and a plane with unit normal n.
+double angle_to_plane(const Vector3& d, const Vector3& n) {
+  return std::asin(std::min(1.0, std::abs(d.normalized().dot(n))));
+}
+
+std::string sci(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", x);
+  return buf;
+}
+
+TEST(SurfaceSeam, LBracketFollowsTheInnerCornerWithZBisectingThePlates) {
+  const Matrix3 R =
+      Eigen::AngleAxisd(0.7, Vector3(1, 2, 3).normalized()).toRotationMatrix();  // not axis-aligned
+  const Vector3 o(0.3, -0.2, 0.1);
+  const double a = 0.06, t = 0.01, len = 0.1;
+  const TriangleMesh mesh = l_bracket(a, t, len, 10, R, o);
+  const SurfaceTopology topo(mesh);
+  const MeshClosestPointIndex index(mesh);
+  // Picks on the inner faces 0.5 mm and 0.7 mm from the corner; a third further along.
+  const auto picks =
+      snap(index, {o + R * Vector3(t + 0.0005, 0.015, t), o + R * Vector3(t, 0.055, t + 0.0007),
+                   o + R * Vector3(t + 0.0003, 0.085, t)});
+  SurfacePathOptions so;
+  so.method = SurfaceMethod::kSeam;
+  so.step = 0.003;
+  const SurfaceToolpath tp = plan_surface_toolpath(topo, picks, so);
+  ASSERT_TRUE(tp.ok()) << tp.path.message;
+  EXPECT_EQ(tp.path.stats.seam_edges, 10U);  // the 10 corner slices, nothing else
+  EXPECT_EQ(tp.path.stats.seam_contact_edges, 0U);
+  EXPECT_NEAR(tp.path.stats.max_seam_snap, 0.0007, 1e-12);
+  EXPECT_NEAR(tp.path.length, 0.07, 1e-12);
+  ASSERT_EQ(tp.path.segment_lengths.size(), 2U);
+  EXPECT_NEAR(tp.path.segment_lengths[0], 0.04, 1e-12);
+  EXPECT_GE(tp.path.points.size(), 25U);        // 70 mm at ≤ 3 mm
+  const Vector3 c0 = o + R * Vector3(t, 0, t);  // the corner line c0 + s · e
+  const Vector3 e = R * Vector3::UnitY();
+  const Vector3 n_h = R * Vector3::UnitZ();  // horizontal plate's inner face
+  const Vector3 n_v = R * Vector3::UnitX();  // vertical plate's inner face
+  double worst_off = 0.0, worst_angle = 0.0;
+  for (std::size_t i = 0; i < tp.path.points.size(); ++i) {
+    const Vector3 p = tp.path.points[i].p_P;
+    const Vector3 d = p - c0;
+    worst_off = std::max(worst_off, (d - d.dot(e) * e).norm());
+    const Vector3 z = tp.poses.R_PS[i].col(2);
+    worst_angle = std::max({worst_angle, std::abs(angle_to_plane(z, n_h) - kPi / 4),
+                            std::abs(angle_to_plane(z, n_v) - kPi / 4)});
+    // Z into the corner (towards both plates' material), X along the travel (+e).
+    EXPECT_LT(z.dot(n_h), 0.0) << i;
+    EXPECT_LT(z.dot(n_v), 0.0) << i;
+    EXPECT_NEAR(tp.poses.R_PS[i].col(0).dot(e), 1.0, 1e-9) << i;
+  }
+  EXPECT_LE(worst_off, 1e-5);  // the 0.01 mm; measured at rounding level
+  EXPECT_LE(worst_off, 1e-12);
+  EXPECT_LE(worst_angle, 0.5 * kPi / 180.0);
+  EXPECT_LE(worst_angle, 1e-9);
+  RecordProperty("worst_off_line_m", sci(worst_off));
+  RecordProperty("worst_angle_rad", sci(worst_angle));
+  EXPECT_NEAR((tp.path.points.front().p_P - c0).dot(e), 0.015, 1e-12);
+  EXPECT_NEAR((tp.path.points.back().p_P - c0).dot(e), 0.085, 1e-12);
+  EXPECT_EQ(tp.path.points[tp.path.points.size() / 2].seam_face != kNoFace, true);
+  expect_frames_orthonormal(tp.poses);
+
+  // Deterministic: the same points and normals bit for bit.
+  const SurfaceToolpath tp2 = plan_surface_toolpath(topo, picks, so);
+  ASSERT_EQ(tp2.path.points.size(), tp.path.points.size());
+  for (std::size_t i = 0; i < tp.path.points.size(); ++i) {
+    EXPECT_EQ(tp2.path.points[i].p_P, tp.path.points[i].p_P);
+    EXPECT_EQ(tp2.path.points[i].n_P, tp.path.points[i].n_P);
+  }
+}
+
+TEST(SurfaceSeam, PicksOffTheSeamAndUnjoinedChainsAreErrors) {
+  const Matrix3 I = Matrix3::Identity();
+  const double a = 0.06, t = 0.01, len = 0.1;
+  const TriangleMesh mesh = l_bracket(a, t, len, 4, I, Vector3::Zero());
+  const SurfaceTopology topo(mesh);
+  const MeshClosestPointIndex index(mesh);
+  SurfacePathOptions so;
+  so.method = SurfaceMethod::kSeam;
+  // Pick 2 on the outer end face x = a: √(50² + 5²) = 50.249 mm from the corner.
+  auto picks = snap(index, {{t, 0.02, t + 0.001}, {a, 0.05, 0.005}});
+  SurfacePath p = find_surface_path(topo, picks, so);
+  EXPECT_EQ(p.status, SurfacePathStatus::kSeamPickOff);
+  EXPECT_EQ(p.bad_pick, 1U);
+  EXPECT_NE(p.message.find("pick 2 (60.000, 50.000, 5.000 mm) is 50.249 mm from the nearest "
+                           "concave feature edge (seam tolerance 2.000 mm)"),
+            std::string::npos)
+      << p.message;
+  // 2.5 mm off: refused by default, accepted with a 3 mm tolerance.
+  picks = snap(index, {{t, 0.02, t + 0.0025}, {t + 0.001, 0.05, t}});
+  p = find_surface_path(topo, picks, so);
+  EXPECT_EQ(p.status, SurfacePathStatus::kSeamPickOff);
+  EXPECT_EQ(p.bad_pick, 0U);
+  so.seam_tolerance = 0.003;
+  p = find_surface_path(topo, picks, so);
+  ASSERT_TRUE(p.ok()) << p.message;
+  EXPECT_NEAR(p.length, 0.03, 1e-12);
+  so.seam_tolerance = -1.0;
+  EXPECT_THROW((void)find_surface_path(topo, picks, so), std::invalid_argument);
+  // A part without concave edges (a box): every pick is off the seam.
+  const TriangleMesh cube = box(0.1, 2);
+  const SurfaceTopology ct(cube);
+  SurfacePoint q0, q1;
+  q1.face = 3;
+  so.seam_tolerance = 0.002;
+  p = find_surface_path(ct, {q0, q1}, so);
+  EXPECT_EQ(p.status, SurfacePathStatus::kSeamPickOff);
+  EXPECT_NE(p.message.find("no concave feature edge"), std::string::npos) << p.message;
+  // Two brackets 1 m apart: two separate chains, no route, naming the segment.
+  std::vector<Vector3> v1, v2;
+  std::vector<Triangle> t1, t2;
+  (void)l_bracket(a, t, len, 4, I, Vector3::Zero(), &v1, &t1);
+  (void)l_bracket(a, t, len, 4, I, Vector3(1, 0, 0), &v2, &t2);
+  const auto off = static_cast<std::uint32_t>(v1.size());
+  for (const Triangle& f : t2) t1.push_back({f[0] + off, f[1] + off, f[2] + off});
+  v1.insert(v1.end(), v2.begin(), v2.end());
+  const TriangleMesh two = build(v1, t1);
+  const SurfaceTopology tt(two);
+  const MeshClosestPointIndex ti(two);
+  picks = snap(ti, {{t, 0.02, t}, {t, 0.08, t}, {1 + t, 0.05, t}});
+  p = find_surface_path(tt, picks, so);
+  EXPECT_EQ(p.status, SurfacePathStatus::kNoRoute);
+  EXPECT_EQ(p.bad_segment, 1U);
+  EXPECT_EQ(p.stats.seam_edges, 8U);
+  EXPECT_NE(p.message.find("picks 2 and 3 are not joined by a chain of seam"), std::string::npos)
+      << p.message;
+}
+
+/// A 250 × 250 × 10 mm plate (top at z = 0) with a closed tube R = 25 mm, 150 mm tall, n
+/// facets, standing on it (two components touching, as scripts/make-example-parts.sh builds
+/// examples/fillet_weld/plate_tube.stl).
+TriangleMesh plate_and_tube(int n) {
+  std::vector<Vector3> v;
+  std::vector<Triangle> t;
+  const double h = 0.125;
+  for (int k = 0; k < 8; ++k) {
+    v.emplace_back((k & 1) != 0 ? h : -h, (k & 2) != 0 ? h : -h, (k & 4) != 0 ? 0.0 : -0.01);
+  }
+  const std::array<std::array<std::uint32_t, 4>, 6> quads = {
+      {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}}};
+  for (const auto& q : quads) {
+    t.push_back({q[0], q[1], q[2]});
+    t.push_back({q[0], q[2], q[3]});
+  }
+  const auto b = static_cast<std::uint32_t>(v.size());
+  const auto un = static_cast<std::uint32_t>(n);
+  for (int j = 0; j < 2; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const double th = 2.0 * kPi * i / n;
+      v.emplace_back(0.025 * std::cos(th), 0.025 * std::sin(th), 0.15 * j);
+    }
+  }
+  v.emplace_back(0.0, 0.0, 0.0);
+  v.emplace_back(0.0, 0.0, 0.15);
+  for (std::uint32_t i = 0; i < un; ++i) {
+    const std::uint32_t i1 = (i + 1) % un;
+    t.push_back({b + i, b + i1, b + un + i1});
+    t.push_back({b + i, b + un + i1, b + un + i});
+    t.push_back({b + 2 * un + 1, b + un + i, b + un + i1});
+    t.push_back({b + 2 * un, b + i1, b + i});
+  }
+  return build(std::move(v), t);  // each closed component oriented outward
+}
+
+TEST(SurfaceSeam, TubeFootOnAPlateIsAContactSeam) {
+  const int n = 96;
+  const TriangleMesh mesh = plate_and_tube(n);
+  ASSERT_EQ(mesh.component_count(), 2U);
+  const SurfaceTopology topo(mesh);
+  const MeshClosestPointIndex index(mesh);
+  // The fillet-weld example's picks: on the wall 1 mm above the plate at 0°, 90°, 180°.
+  const auto picks = snap(index, {{0.025, 0, 0.001}, {0, 0.025, 0.001}, {-0.025, 0, 0.001}});
+  SurfacePathOptions so;
+  so.method = SurfaceMethod::kSeam;
+  const SurfaceToolpath tp = plan_surface_toolpath(topo, picks, so);
+  ASSERT_TRUE(tp.ok()) << tp.path.message;
+  EXPECT_EQ(tp.path.stats.seam_edges, static_cast<std::size_t>(n));  // the bottom ring only
+  EXPECT_EQ(tp.path.stats.seam_contact_edges, static_cast<std::size_t>(n));
+  EXPECT_NEAR(tp.path.stats.max_seam_snap, 0.001, 1e-12);
+  // Half the 96-gon's perimeter: n · 2R sin(π/n) / 2.
+  EXPECT_NEAR(tp.path.length, n * 0.025 * std::sin(kPi / n), 1e-12);
+  double worst_r = 0.0, worst_z = 0.0, worst_angle = 0.0, worst_wall = 0.0;
+  for (std::size_t i = 0; i < tp.path.points.size(); ++i) {
+    const Vector3 p = tp.path.points[i].p_P;
+    worst_r = std::max(worst_r, std::abs(std::hypot(p.x(), p.y()) - 0.025));
+    worst_z = std::max(worst_z, std::abs(p.z()));
+    EXPECT_GE(p.y(), -1e-12) << i;  // the half facing +y (through 90°)
+    const Vector3 z = tp.poses.R_PS[i].col(2);
+    // The wall's interpolated normal at the point is radial at vertices; Z must be at 45° to the
+    // plate and lie in the vertical plane through the wall normal.
+    const Vector3 radial = Vector3(p.x(), p.y(), 0).normalized();
+    worst_angle = std::max(worst_angle, std::abs(angle_to_plane(z, Vector3::UnitZ()) - kPi / 4));
+    worst_wall = std::max(worst_wall, std::abs(z.dot(radial) + std::sqrt(0.5)));
+    EXPECT_LT(z.z(), 0.0) << i;  // down, into the corner
+  }
+  EXPECT_LE(worst_r, 0.025 * (1 - std::cos(kPi / n)) + 1e-12);  // chords of the 96-gon: 13 µm
+  EXPECT_LE(worst_z, 1e-12);
+  EXPECT_LE(worst_angle, 1e-9);
+  // Against the radial direction: cos 45° within the chord's normal interpolation (< 0.5°).
+  EXPECT_LE(worst_wall, 1e-3);
+  RecordProperty("worst_radius_error_m", sci(worst_r));
+  RecordProperty("worst_wall_cos_error", sci(worst_wall));
+  expect_frames_orthonormal(tp.poses);
+}
+
 TEST(MeshQuery, ClosestPointMatchesBruteForce) {
   const TriangleMesh mesh = icosphere(0.1, 2);
   const MeshClosestPointIndex index(mesh);

@@ -16,9 +16,10 @@ target_sources(urcam PRIVATE cmd_retime.cpp)
 target_sources(urcam PRIVATE cmd_mesh.cpp)
 target_sources(urcam PRIVATE cmd_surface.cpp)
 target_sources(urcam PRIVATE cmd_solve.cpp)
-target_sources(urcam PRIVATE cmd_plan.cpp)
+target_sources(urcam PRIVATE cmd_plan.cpp cli_job.cpp)
 target_sources(urcam PRIVATE cmd_collide.cpp cli_collision.cpp)
 target_sources(urcam PRIVATE cmd_view.cpp)
+target_sources(urcam PRIVATE cmd_bench.cpp)
 include(${PROJECT_SOURCE_DIR}/tools/web/picker.cmake)  # urcam pick: cmd_pick.cpp + cpp-httplib
 target_link_libraries(urcam PRIVATE urcam_cli_parse urcam::core urcam::robots urcam::solvers CLI11::CLI11
   nlohmann_json::nlohmann_json)

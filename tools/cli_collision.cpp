@@ -12,16 +12,6 @@ namespace {
 
 using solvers::ShapeSpec;
 
-LengthUnit parse_length_unit(const char* flag, const std::string& text) {
-  if (text == "mm") return LengthUnit::kMillimetre;
-  if (text == "cm") return LengthUnit::kCentimetre;
-  if (text == "m") return LengthUnit::kMetre;
-  if (text == "in") return LengthUnit::kInch;
-  std::string m = flag;
-  m.append(": expected mm, cm, m or in, got '").append(text).append("'");
-  throw UsageError(m);
-}
-
 std::shared_ptr<const TriangleMesh> load_mesh(const std::string& flag, const std::string& file,
                                               LengthUnit units) {
   MeshLoadOptions o;

@@ -4,6 +4,7 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <optional>
 #include <system_error>
 
 namespace urcam::cli {
@@ -84,6 +85,21 @@ Vector6 parse_pose(std::string_view flag, std::string_view text) {
   Vector6 p;
   for (int i = 0; i < 6; ++i) p[i] = v[static_cast<std::size_t>(i)];
   return p;
+}
+
+LengthUnit parse_length_unit(std::string_view flag, const std::string& text) {
+  if (const std::optional<LengthUnit> unit = length_unit_from_name(text)) return *unit;
+  std::string m(flag);
+  m.append(": expected mm, cm, m or in, got '").append(text).append("'");
+  throw UsageError(m);
+}
+
+UpAxis parse_up_axis(std::string_view flag, const std::string& text) {
+  const std::string lower = text == "Z" ? "z" : text == "Y" ? "y" : text;
+  if (const std::optional<UpAxis> up = up_axis_from_name(lower)) return *up;
+  std::string m(flag);
+  m.append(": expected z or y, got '").append(text).append("'");
+  throw UsageError(m);
 }
 
 std::string format_fixed(double value, int decimals) {

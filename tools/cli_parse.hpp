@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "urcam/core/mesh.hpp"
 #include "urcam/core/types.hpp"
 #include "urcam/core/units.hpp"
 
@@ -57,6 +58,14 @@ using ::urcam::parse_quantity;
 
 /// A URScript pose x, y, z (lengths), rx, ry, rz (rotation vector, angles).
 [[nodiscard]] Vector6 parse_pose(std::string_view flag, std::string_view text);
+
+/// The unit of a mesh file named by `flag`: mm, cm, m or in. Throws UsageError
+/// "FLAG: expected mm, cm, m or in, got 'TEXT'".
+[[nodiscard]] LengthUnit parse_length_unit(std::string_view flag, const std::string& text);
+
+/// The up axis of a mesh file named by `flag`: z or y (either case). Throws UsageError
+/// "FLAG: expected z or y, got 'TEXT'".
+[[nodiscard]] UpAxis parse_up_axis(std::string_view flag, const std::string& text);
 
 /// `value` in fixed-point notation with `decimals` (0..17) digits after '.', locale-independent,
 /// never an exponent; a result that rounds to zero is printed without a minus sign.

@@ -27,20 +27,6 @@ struct MeshArgs {
   bool json = false;
 };
 
-LengthUnit parse_units(const std::string& text) {
-  if (text == "mm") return LengthUnit::kMillimetre;
-  if (text == "cm") return LengthUnit::kCentimetre;
-  if (text == "m") return LengthUnit::kMetre;
-  if (text == "in") return LengthUnit::kInch;
-  throw UsageError("--units: expected mm, cm, m or in, got '" + text + "'");
-}
-
-UpAxis parse_up(const std::string& text) {
-  if (text == "z" || text == "Z") return UpAxis::kZ;
-  if (text == "y" || text == "Y") return UpAxis::kY;
-  throw UsageError("--up: expected z or y, got '" + text + "'");
-}
-
 Vector3 parse_point(const char* flag, const std::string& text) {
   static constexpr std::array<Quantity, 3> kKinds{Quantity::kLength, Quantity::kLength,
                                                   Quantity::kLength};
@@ -58,8 +44,8 @@ std::string vec_text(const Vector3& v) {
 
 int run_mesh(const MeshArgs& args, std::ostream& out) {
   MeshLoadOptions options;
-  options.units = parse_units(args.units);
-  options.up = parse_up(args.up);
+  options.units = parse_length_unit("--units", args.units);
+  options.up = parse_up_axis("--up", args.up);
   options.build.feature_angle =
       parse_scalar("--feature-angle", args.feature_angle, Quantity::kAngle);
   if (!(options.build.feature_angle >= 0.0 && options.build.feature_angle <= 3.14159265358979)) {

@@ -52,20 +52,6 @@ class BadRequest : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-LengthUnit parse_units(const std::string& text) {
-  if (text == "mm") return LengthUnit::kMillimetre;
-  if (text == "cm") return LengthUnit::kCentimetre;
-  if (text == "m") return LengthUnit::kMetre;
-  if (text == "in") return LengthUnit::kInch;
-  throw UsageError("--units: expected mm, cm, m or in, got '" + text + "'");
-}
-
-UpAxis parse_up(const std::string& text) {
-  if (text == "z" || text == "Z") return UpAxis::kZ;
-  if (text == "y" || text == "Y") return UpAxis::kY;
-  throw UsageError("--up: expected z or y, got '" + text + "'");
-}
-
 /// The part and what the requests need, shared read-only by the server threads.
 struct Picker {
   TriangleMesh mesh;
@@ -210,8 +196,8 @@ std::vector<std::string> save_picks(const Picker& picker, const std::vector<Surf
 int run_pick(const PickArgs& args, std::ostream& out) {
   auto picker = std::make_shared<Picker>();
   MeshLoadOptions mo;
-  mo.units = parse_units(args.units);
-  mo.up = parse_up(args.up);
+  mo.units = parse_length_unit("--units", args.units);
+  mo.up = parse_up_axis("--up", args.up);
   MeshLoadResult loaded = load_stl(args.part, mo);
   if (!loaded.ok()) throw UsageError(loaded.message);
   picker->mesh = std::move(loaded.mesh);

@@ -15,7 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cli_collision.hpp"
+#include "cli_job.hpp"
 #include "cli_parse.hpp"
 #include "cli_robot.hpp"
 #include "urcam/core/file_io.hpp"
@@ -94,41 +94,6 @@ std::vector<std::string> overrides(const PlanArgs& a) {
   if (a.frame) o.push_back("output.frame=" + *a.frame);
   if (a.blend) o.push_back("output.blend=" + *a.blend);
   return o;
-}
-
-/// The cell of a job with tool.geometry: the robot's links, the tool (TCP from tool.tcp) and the
-/// part; null without tool.geometry. Throws UsageError naming the job key.
-std::shared_ptr<const solvers::CollisionScene> job_scene(const JobConfig& job,
-                                                         const RobotModel& robot) {
-  if (job.tool.geometry.empty()) return nullptr;
-  solvers::CollisionSceneSpec spec;
-  std::string geometry = job.tool.geometry;
-  // A tool mesh is relative to the job file, like every path in it.
-  if (geometry.starts_with("mesh:") && !fs::path(geometry.substr(5)).is_absolute()) {
-    geometry = "mesh:" + (job.file.parent_path() / geometry.substr(5)).string();
-  }
-  try {
-    spec.tool.shapes.push_back(parse_tool_spec(geometry, "mm"));
-  } catch (const UsageError& e) {
-    std::string why = e.what();
-    if (why.starts_with("--tool: ")) why.erase(0, 8);
-    throw UsageError(job.where("tool.geometry") + "tool.geometry: " + why);
-  }
-  spec.tool.X_TC = pose_from_vector(job.tool.tcp);
-  spec.tool.tip_allowance = job.tool.tip_allowance;
-  spec.margin = job.planner.collision_margin;
-  if (!job.part.mesh.empty()) {
-    const MeshLoadOptions lo = mesh_load_options(job.part);
-    MeshLoadResult mesh = load_stl(job.part.mesh, lo);
-    if (!mesh.ok()) throw UsageError(job.where("part.mesh") + "part.mesh: " + mesh.message);
-    spec.part = std::make_shared<const TriangleMesh>(std::move(mesh.mesh));
-    spec.X_BP = pose_from_vector(job.part.pose);
-  }
-  try {
-    return solvers::CollisionScene::build(robot, spec);
-  } catch (const solvers::CollisionSceneError& e) {
-    throw UsageError(job.where("tool.geometry") + e.what());
-  }
 }
 
 int fail(std::ostream& err, const std::string& message, int code) {

@@ -39,6 +39,7 @@ struct SurfaceArgs {
   std::string work_angle = "0";
   std::string standoff = "0";
   std::string pick_tolerance = "1mm";
+  std::string seam_tolerance = "2mm";
 };
 
 constexpr std::array<Quantity, 3> kPointKinds{Quantity::kLength, Quantity::kLength,
@@ -69,19 +70,12 @@ std::vector<Vector3> read_picks_file(const std::string& file) {
   return picks;
 }
 
-LengthUnit parse_units(const std::string& text) {
-  if (text == "mm") return LengthUnit::kMillimetre;
-  if (text == "cm") return LengthUnit::kCentimetre;
-  if (text == "m") return LengthUnit::kMetre;
-  if (text == "in") return LengthUnit::kInch;
-  throw UsageError("--units: expected mm, cm, m or in, got '" + text + "'");
-}
-
 SurfaceMethod parse_method(const std::string& text) {
   if (text == "geodesic") return SurfaceMethod::kGeodesic;
   if (text == "plane") return SurfaceMethod::kPlane;
   if (text == "paper") return SurfaceMethod::kPaper;
-  throw UsageError("--method: expected geodesic, plane or paper, got '" + text + "'");
+  if (text == "seam") return SurfaceMethod::kSeam;
+  throw UsageError("--method: expected geodesic, plane, paper or seam, got '" + text + "'");
 }
 
 int run_surface(const SurfaceArgs& a, std::ostream& out) {
@@ -92,14 +86,8 @@ int run_surface(const SurfaceArgs& a, std::ostream& out) {
                      std::to_string(sources));
   }
   MeshLoadOptions lo;
-  lo.units = parse_units(a.units);
-  if (a.up == "z" || a.up == "Z") {
-    lo.up = UpAxis::kZ;
-  } else if (a.up == "y" || a.up == "Y") {
-    lo.up = UpAxis::kY;
-  } else {
-    throw UsageError("--up: expected z or y, got '" + a.up + "'");
-  }
+  lo.units = parse_length_unit("--units", a.units);
+  lo.up = parse_up_axis("--up", a.up);
   lo.build.feature_angle = parse_scalar("--feature-angle", a.feature_angle, Quantity::kAngle);
   if (!(lo.build.feature_angle >= 0.0 && lo.build.feature_angle <= std::numbers::pi)) {
     throw UsageError("--feature-angle: expected an angle in [0, 180deg], got '" + a.feature_angle +
@@ -121,6 +109,10 @@ int run_surface(const SurfaceArgs& a, std::ostream& out) {
   }
   pp.standoff = parse_scalar("--standoff", a.standoff, Quantity::kLength);
   if (a.part_pose) pp.X_BP = pose_from_vector(parse_pose("--part-pose", *a.part_pose));
+  po.seam_tolerance = parse_scalar("--seam-tolerance", a.seam_tolerance, Quantity::kLength);
+  if (!(po.seam_tolerance >= 0.0)) {
+    throw UsageError("--seam-tolerance: expected a length >= 0, got '" + a.seam_tolerance + "'");
+  }
   const double tolerance = parse_scalar("--pick-tolerance", a.pick_tolerance, Quantity::kLength);
   if (!(tolerance >= 0.0)) {
     throw UsageError("--pick-tolerance: expected a length >= 0, got '" + a.pick_tolerance + "'");
@@ -161,6 +153,9 @@ int run_surface(const SurfaceArgs& a, std::ostream& out) {
   po.project = [&index](const Vector3& p) { return index.closest_point(p).point; };
 
   const SurfaceToolpath tp = plan_surface_toolpath(topology, picks, po, pp);
+  if (tp.path.status == SurfacePathStatus::kSeamPickOff) {
+    throw UsageError(a.part + ": " + to_string(po.method) + ": " + tp.path.message);
+  }
   if (!tp.ok()) throw Unreachable(a.part + ": " + to_string(po.method) + ": " + tp.path.message);
   write_file_atomically(a.output, format_trajectory_csv(tp.trajectory));
 
@@ -173,6 +168,12 @@ int run_surface(const SurfaceArgs& a, std::ostream& out) {
       << " duplicate faces removed\n";
   out << "method: " << to_string(po.method) << ", " << picks.size() << " picks, step "
       << format_fixed(po.step * 1e3, 3) << " mm\n";
+  if (po.method == SurfaceMethod::kSeam) {
+    out << "seam: " << tp.path.stats.seam_edges << " seam edges ("
+        << tp.path.stats.seam_contact_edges << " contact edges between components), picks moved "
+        << "onto the seam by up to " << format_fixed(tp.path.stats.max_seam_snap * 1e3, 3)
+        << " mm\n";
+  }
   out << "length: " << format_fixed(tp.path.length * 1e3, 3) << " mm (segments";
   for (double s : tp.path.segment_lengths) out << ' ' << format_fixed(s * 1e3, 3);
   out << " mm)\n";
@@ -216,7 +217,11 @@ CommandRunner add_surface_command(CLI::App& app) {
                   "Normals switch across edges sharper than this (default 30deg)");
   cmd->add_option("--part-pose", args->part_pose,
                   "Pose of the part in the robot base x,y,z,rx,ry,rz (default identity)");
-  cmd->add_option("--method", args->method, "geodesic (default), plane or paper");
+  cmd->add_option("--method", args->method,
+                  "geodesic (default: shortest on the surface), plane (section through the "
+                  "picks), paper (the seed paper's node bisection) or seam (follow concave "
+                  "feature edges, e.g. an inner corner or a tube's foot on a plate; tool Z "
+                  "bisects the two faces)");
   cmd->add_option("--step", args->step, "Waypoint spacing along the path (default 2mm)");
   cmd->add_option("--lead-angle", args->lead_angle,
                   "Tool tilt about its Y axis, push (+) / drag (-) (default 0)");
@@ -225,6 +230,9 @@ CommandRunner add_surface_command(CLI::App& app) {
                   "TCP offset away from the surface along the normal (default 0)");
   cmd->add_option("--pick-tolerance", args->pick_tolerance,
                   "Largest distance of a pick from the part (default 1mm)");
+  cmd->add_option("--seam-tolerance", args->seam_tolerance,
+                  "--method seam: largest distance of a pick from a concave feature edge "
+                  "(default 2mm)");
   cmd->footer(
       "Exit codes: 0 ok, 2 bad flags, file or pick, 3 picks not joined, 1 unexpected failure. "
       "See docs/surface.md.");

@@ -38,20 +38,6 @@ struct ViewArgs {
   std::optional<std::string> title;
 };
 
-LengthUnit parse_units(const std::string& text) {
-  if (text == "mm") return LengthUnit::kMillimetre;
-  if (text == "cm") return LengthUnit::kCentimetre;
-  if (text == "m") return LengthUnit::kMetre;
-  if (text == "in") return LengthUnit::kInch;
-  throw UsageError("--units: expected mm, cm, m or in, got '" + text + "'");
-}
-
-UpAxis parse_up(const std::string& text) {
-  if (text == "z" || text == "Z") return UpAxis::kZ;
-  if (text == "y" || text == "Y") return UpAxis::kY;
-  throw UsageError("--up: expected z or y, got '" + text + "'");
-}
-
 // The trajectory of a plan folder: trajectory.csv, else its only .csv.
 fs::path find_trajectory(const fs::path& dir) {
   if (fs::is_regular_file(dir / "trajectory.csv")) return dir / "trajectory.csv";
@@ -171,8 +157,8 @@ int run_view(const ViewArgs& args, std::ostream& out) {
   MeshLoadResult part;
   if (args.part) {
     MeshLoadOptions mo;
-    mo.units = parse_units(args.units);
-    mo.up = parse_up(args.up);
+    mo.units = parse_length_unit("--units", args.units);
+    mo.up = parse_up_axis("--up", args.up);
     part = load_stl(*args.part, mo);
     if (!part.ok()) throw UsageError("--part: " + part.message);
     options.part = &part.mesh;

@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli_parse.hpp"
+#include "cmd_bench.hpp"
 #include "cmd_check.hpp"
 #include "cmd_collide.hpp"
 #include "cmd_image.hpp"
@@ -58,6 +59,7 @@ int run(int argc, char** argv) {
   commands.emplace_back("collide", urcam::cli::add_collide_command(app));
   commands.emplace_back("view", urcam::cli::add_view_command(app));
   commands.emplace_back("pick", urcam::cli::add_pick_command(app));
+  commands.emplace_back("bench", urcam::cli::add_bench_command(app));
 
   // CLI11 would only say "A subcommand is required" for a mistyped command: name it.
   if (argc > 1 && argv[1][0] != '-') {

@@ -89,9 +89,11 @@ constexpr std::array<JobKey, 55> kKeys = {{
      "Image: ink blobs smaller than this area of the drawing (m^2) are removed."},
     {"path.picks", K::kPoints, "", "", -1e6, 1e6, false,
      "Surface: picked points [[x, y, z], ...] in the part frame, at least two, on the part."},
-    {"path.method", K::kEnum, "geodesic", "geodesic|plane", 0, 0, false,
-     "Surface: geodesic (shortest path on the surface) or plane (surface cut by the plane "
-     "through both picks containing their mean normal)."},
+    {"path.method", K::kEnum, "geodesic", "geodesic|plane|seam|paper", 0, 0, false,
+     "Surface: geodesic (shortest path on the surface), plane (surface cut by the plane through "
+     "both picks containing their mean normal), seam (along a concave edge or the contact of two "
+     "bodies, tool Z bisecting the faces; picks within 2 mm of it) or paper (the seed paper's "
+     "node bisection, a baseline)."},
     {"path.step", K::kLength, "2 mm", "", 0, 1, true, "Surface: waypoint spacing."},
     {"path.closed", K::kBool, "false", "", 0, 0, false,
      "Surface: close the path back to the first pick."},

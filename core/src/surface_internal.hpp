@@ -16,6 +16,7 @@ struct RawPoint {
   Vector3 p = Vector3::Zero();
   std::uint32_t face = 0;
   bool feature = false;
+  std::uint32_t seam_face = kNoFace;  ///< kSeam: the second face of the corner
 };
 
 /// One pick-to-pick segment.
@@ -42,6 +43,46 @@ struct SegmentResult {
 [[nodiscard]] SegmentResult paper_segment(
     const SurfaceTopology& topology, const SurfacePoint& a, const SurfacePoint& b,
     const std::function<SurfacePoint(const Vector3&)>& project);
+
+/// One seam edge between mesh vertices a and b: `face` holds the edge (a mesh edge of it),
+/// `other` is the second face of the corner (the neighbour, or a face of another component).
+struct SeamEdge {
+  std::uint32_t a = 0;
+  std::uint32_t b = 0;
+  std::uint32_t face = 0;
+  std::uint32_t other = 0;
+  bool contact = false;
+};
+
+/// The seam edges of a mesh and their vertex adjacency (CSR over mesh vertices).
+struct SeamGraph {
+  std::vector<SeamEdge> edges;
+  std::vector<std::uint32_t> offsets;   ///< size vertices + 1
+  std::vector<std::uint32_t> incident;  ///< edge indices at each vertex
+};
+
+/// Finds the concave feature edges and the contact edges (see SurfaceMethod::kSeam).
+/// Contact search is O(candidate edges × faces) and only runs with several components.
+[[nodiscard]] SeamGraph build_seam_graph(const SurfaceTopology& topology, double contact_tolerance);
+
+/// A pick snapped onto a seam edge.
+struct SeamSnap {
+  std::uint32_t edge = 0;
+  Vector3 p = Vector3::Zero();
+  double distance = 0.0;
+};
+
+/// Nearest point of any seam edge to p (ties: lowest edge index). graph.edges must be non-empty.
+[[nodiscard]] SeamSnap snap_to_seam(const TriangleMesh& mesh, const SeamGraph& graph,
+                                    const Vector3& p);
+
+/// Shortest walk along the seam chain from a to b (see SurfaceMethod::kSeam).
+[[nodiscard]] SegmentResult seam_segment(const TriangleMesh& mesh, const SeamGraph& graph,
+                                         const SeamSnap& a, const SeamSnap& b);
+
+/// The corner bisector normalised(n(face at p) + n(other at p)); n(face) if they cancel.
+[[nodiscard]] Vector3 seam_normal(const TriangleMesh& mesh, std::uint32_t face, std::uint32_t other,
+                                  const Vector3& p);
 
 /// Local edge index k of `face` joining vertices p and q (either order), or −1.
 [[nodiscard]] int edge_index(const Triangle& t, std::uint32_t p, std::uint32_t q);

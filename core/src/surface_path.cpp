@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -37,12 +38,22 @@ void check_pick(const TriangleMesh& mesh, const SurfacePoint& p, std::size_t i) 
   }
 }
 
-SurfacePathPoint make_point(const TriangleMesh& mesh, const Vector3& p, std::uint32_t face) {
+SurfacePathPoint make_point(const TriangleMesh& mesh, const Vector3& p, std::uint32_t face,
+                            std::uint32_t seam_face) {
   SurfacePathPoint q;
   q.point = surface_point_in_face(mesh, face, p);
   q.p_P = p;
-  q.n_P = surface_normal(mesh, q.point);
+  q.seam_face = seam_face;
+  q.n_P = seam_face == kNoFace ? surface_normal(mesh, q.point)
+                               : surface_detail::seam_normal(mesh, face, seam_face, p);
   return q;
+}
+
+std::string mm(double metres, int digits) {
+  std::string s(32, '\0');
+  const int n = std::snprintf(s.data(), s.size(), "%.*f", digits, metres * 1e3);
+  s.resize(static_cast<std::size_t>(std::max(n, 0)));
+  return s;
 }
 
 }  // namespace
@@ -55,6 +66,8 @@ const char* to_string(SurfaceMethod method) {
       return "plane";
     case SurfaceMethod::kPaper:
       return "paper";
+    case SurfaceMethod::kSeam:
+      return "seam";
   }
   return "unknown";
 }
@@ -76,9 +89,51 @@ SurfacePath find_surface_path(const SurfaceTopology& topology,
   if (options.method == SurfaceMethod::kPaper && !options.project) {
     throw std::invalid_argument("expected a projection callback for method paper, got none");
   }
+  for (const double t : {options.seam_tolerance, options.seam_contact_tolerance}) {
+    if (!(t >= 0.0) || !std::isfinite(t)) {
+      throw std::invalid_argument("expected seam tolerances >= 0 m, got " + std::to_string(t));
+    }
+  }
   for (std::size_t i = 0; i < picks.size(); ++i) check_pick(mesh, picks[i], i);
 
   SurfacePath path;
+  // kSeam: the seam edges, and every pick snapped onto the nearest one.
+  surface_detail::SeamGraph seam;
+  std::vector<surface_detail::SeamSnap> snaps;
+  std::vector<SurfacePoint> seam_picks;
+  if (options.method == SurfaceMethod::kSeam) {
+    seam = surface_detail::build_seam_graph(topology, options.seam_contact_tolerance);
+    path.stats.seam_edges = seam.edges.size();
+    for (const auto& e : seam.edges) path.stats.seam_contact_edges += e.contact ? 1 : 0;
+    for (std::size_t i = 0; i < picks.size(); ++i) {
+      const Vector3 p = surface_position(mesh, picks[i]);
+      std::string m = "pick ";
+      m.append(std::to_string(i + 1)).append(" (");
+      m.append(mm(p.x(), 3)).append(", ").append(mm(p.y(), 3)).append(", ");
+      m.append(mm(p.z(), 3)).append(" mm)");
+      if (seam.edges.empty()) {
+        path.status = SurfacePathStatus::kSeamPickOff;
+        path.bad_pick = i;
+        path.message = m.append(" has no seam to follow: the part has no concave feature edge");
+        return path;
+      }
+      const surface_detail::SeamSnap sn = surface_detail::snap_to_seam(mesh, seam, p);
+      if (sn.distance > options.seam_tolerance) {
+        path.status = SurfacePathStatus::kSeamPickOff;
+        path.bad_pick = i;
+        path.message = m.append(" is ")
+                           .append(mm(sn.distance, 3))
+                           .append(" mm from the nearest concave feature edge (seam tolerance ")
+                           .append(mm(options.seam_tolerance, 3))
+                           .append(" mm)");
+        return path;
+      }
+      path.stats.max_seam_snap = std::max(path.stats.max_seam_snap, sn.distance);
+      snaps.push_back(sn);
+      seam_picks.push_back(surface_point_in_face(mesh, seam.edges[sn.edge].face, sn.p));
+    }
+  }
+  const std::vector<SurfacePoint>& P = seam_picks.empty() ? picks : seam_picks;
   for (std::size_t i = 0; i + 1 < picks.size(); ++i) {
     surface_detail::SegmentResult seg;
     switch (options.method) {
@@ -91,6 +146,9 @@ SurfacePath find_surface_path(const SurfaceTopology& topology,
         break;
       case SurfaceMethod::kPaper:
         seg = surface_detail::paper_segment(topology, picks[i], picks[i + 1], options.project);
+        break;
+      case SurfaceMethod::kSeam:
+        seg = surface_detail::seam_segment(mesh, seam, snaps[i], snaps[i + 1]);
         break;
     }
     if (!seg.ok) {
@@ -121,22 +179,28 @@ SurfacePath find_surface_path(const SurfaceTopology& topology,
       if (is_end && i + 2 < picks.size()) continue;  // the next segment's start
       SurfacePathPoint q;
       if (is_start || is_end) {
-        const SurfacePoint& pk = is_start ? picks[i] : picks[i + 1];
+        const SurfacePoint& pk = is_start ? P[i] : P[i + 1];
         q.p_P = surface_position(mesh, pk);
         // At the start, the normal is that of the face the path leaves through.
         q.point = is_start && r.face != pk.face ? surface_point_in_face(mesh, r.face, q.p_P) : pk;
-        q.n_P = surface_normal(mesh, q.point);
+        q.seam_face = r.seam_face;
+        q.n_P = r.seam_face == kNoFace
+                    ? surface_normal(mesh, q.point)
+                    : surface_detail::seam_normal(mesh, q.point.face, r.seam_face, q.p_P);
         q.pick = static_cast<int>(is_start ? i : i + 1);
       } else {
         if ((r.p - path.exact.back().p_P).norm() <= 1e-15) {
           path.exact.back().feature = path.exact.back().feature || r.feature;
           if (path.exact.back().pick < 0) {
-            path.exact.back().point = surface_point_in_face(mesh, r.face, r.p);
-            path.exact.back().n_P = surface_normal(mesh, path.exact.back().point);
+            SurfacePathPoint& back = path.exact.back();
+            const SurfacePathPoint merged = make_point(mesh, back.p_P, r.face, r.seam_face);
+            back.point = merged.point;
+            back.n_P = merged.n_P;
+            back.seam_face = merged.seam_face;
           }
           continue;
         }
-        q = make_point(mesh, r.p, r.face);
+        q = make_point(mesh, r.p, r.face, r.seam_face);
         q.feature = r.feature;
       }
       if (!path.exact.empty() && path.exact.size() > first) {
@@ -148,7 +212,7 @@ SurfacePath find_surface_path(const SurfaceTopology& topology,
     }
     if (i + 2 < picks.size()) {
       // Length up to the next segment's start pick.
-      seg_len += (surface_position(mesh, picks[i + 1]) - path.exact.back().p_P).norm();
+      seg_len += (surface_position(mesh, P[i + 1]) - path.exact.back().p_P).norm();
     }
     path.segment_lengths.push_back(seg_len);
     path.length += seg_len;
@@ -171,8 +235,8 @@ SurfacePath find_surface_path(const SurfaceTopology& topology,
       while (e + 1 < j && E[e + 1].s <= s) ++e;
       const double piece = E[e + 1].s - E[e].s;
       const double t = piece > 0.0 ? (s - E[e].s) / piece : 0.0;
-      SurfacePathPoint q =
-          make_point(mesh, E[e].p_P + t * (E[e + 1].p_P - E[e].p_P), E[e].point.face);
+      SurfacePathPoint q = make_point(mesh, E[e].p_P + t * (E[e + 1].p_P - E[e].p_P),
+                                      E[e].point.face, E[e].seam_face);
       q.s = s;
       path.points.push_back(q);
     }

@@ -1,8 +1,8 @@
 # A fillet weld at the foot of a tube standing on a plate: plate 250 x 250 x 10 mm with a tube
 # 50 mm across and 150 mm tall on its centre (plate_tube.stl, made by
 # scripts/make-example-parts.sh), in front of a UR5. The torch follows the half of the seam that
-# faces the robot, tilted 45 deg between tube and plate, with the tube, the plate and the arm
-# checked for collisions.
+# faces the robot, halfway between tube and plate (45 deg to both), with the tube, the plate and
+# the arm checked for collisions.
 #   urcam plan examples/fillet_weld/job.yaml -o build/example/fillet_weld
 robot:
   model: ur5
@@ -15,16 +15,15 @@ part:
   pose: [0, -450 mm, 0, 0, 0, 0]
 path:
   source: surface
-  method: plane                       # round the wall; a geodesic would cut across the tube's
-                                      # bottom cap, hidden inside the plate (docs/surface.md)
-  picks:                              # on the tube wall 1 mm above the plate, part frame
+  method: seam                        # along the tube's foot, where tube and plate touch;
+                                      # tool Z bisects the wall and the plate (45 deg to both)
+  picks:                              # near the foot (snapped onto the seam), part frame
     - [25 mm, 0, 1 mm]                # 0 deg
     - [0, 25 mm, 1 mm]                # 90 deg: facing the robot
     - [-25 mm, 0, 1 mm]               # 180 deg
   step: 2 mm
 process:
-  speed: 8 mm/s                       # travel speed of the weld
-  work_angle: -45 deg                 # torch halfway between tube wall and plate, pointing down
+  speed: 8 mm/s                       # welding speed along the seam
   approach: 20 mm
   retract: 20 mm
   io: standard                        # arc on/off on standard digital output 1

@@ -199,7 +199,13 @@ class Runner {
     if (job_.path.closed) picks.push_back(picks.front());
     const SurfaceTopology topology(mesh.mesh);
     SurfacePathOptions so;
-    so.method = job_.path.method == "plane" ? SurfaceMethod::kPlane : SurfaceMethod::kGeodesic;
+    const std::string& method = job_.path.method;
+    so.method = method == "plane"   ? SurfaceMethod::kPlane
+                : method == "seam"  ? SurfaceMethod::kSeam
+                : method == "paper" ? SurfaceMethod::kPaper
+                                    : SurfaceMethod::kGeodesic;
+    // The paper's method steps to the nearest face of a point in space.
+    so.project = [&index](const Vector3& p_P) { return index.closest_point(p_P).point; };
     so.step = job_.path.step;
     PathPoseOptions po;
     po.lead_angle = job_.process.lead_angle;

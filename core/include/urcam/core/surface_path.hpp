@@ -2,7 +2,8 @@
 /// @file
 /// Paths on the surface of a triangle mesh between picked points (the CAD-part path source):
 /// geodesic (shortest path on the polyhedral surface, points anywhere on faces and edges), plane
-/// section, and the seed paper's node-only "Middle Surface Node" bisection as a baseline; then
+/// section, a concave seam (inner corner, tube foot on a plate) with the corner-bisecting normal,
+/// and the seed paper's node-only "Middle Surface Node" bisection as a baseline; then
 /// resampling by arc length. See docs/surface.md for the algorithms and measured accuracy.
 ///
 /// Picks are given already on the surface (`SurfacePoint`: a triangle and barycentric
@@ -109,9 +110,20 @@ enum class SurfaceMethod {
   /// The seed paper's Middle Surface Node bisection (section 2.4.1): mesh nodes only, consecutive
   /// nodes joined by straight chords. A baseline; needs `SurfacePathOptions::project`.
   kPaper,
+  /// Follow a chain of concave feature edges (the inner corner of an L bracket, the foot of a
+  /// tube standing on a plate): each pick is snapped to the nearest point of a seam edge (within
+  /// `SurfacePathOptions::seam_tolerance`), consecutive picks are joined by the shortest walk
+  /// along the chain (Dijkstra on the seam edges), and each point's normal `n_P` is the bisector
+  /// normalised(n1 + n2) of the two faces meeting there, so tool Z = −n_P points into the
+  /// corner. Seam edges: manifold feature edges whose dihedral seen from outside is < 180° (the
+  /// second face's far corner lies on the outer side of the first face's plane), plus contact
+  /// edges between components: a feature edge of one component lying on a face of another
+  /// within `seam_contact_tolerance` (the tube's bottom ring on the plate), its faces then being
+  /// the visible face of the edge (not facing the other body) and the other body's face.
+  kSeam,
 };
 
-/// Name of a method ("geodesic", "plane", "paper").
+/// Name of a method ("geodesic", "plane", "paper", "seam").
 [[nodiscard]] const char* to_string(SurfaceMethod method);
 
 /// How the path is built.
@@ -126,6 +138,12 @@ struct SurfacePathOptions {
   /// Closest point on the mesh for a point in space (m, in P). Needed by kPaper only (its
   /// "nearest face" step); urcam/solvers/mesh_query.hpp provides one.
   std::function<SurfacePoint(const Vector3& p_P)> project;
+  /// kSeam: largest distance (m, ≥ 0, default 2 mm) from a pick to the nearest seam edge; a
+  /// pick farther away fails with kSeamPickOff naming the pick and its distance.
+  double seam_tolerance = 0.002;
+  /// kSeam: an edge of one component counts as lying on another component when its end points
+  /// and midpoint are within this distance (m, ≥ 0, default 0.01 mm) of that component's faces.
+  double seam_contact_tolerance = 1e-5;
 };
 
 /// One point of a surface path.
@@ -138,6 +156,9 @@ struct SurfacePathPoint {
   double s = 0.0;        ///< arc length from the first pick (m)
   int pick = -1;         ///< index of the pick this point is, or −1
   bool feature = false;  ///< the path crosses a feature edge here (normal switches)
+  /// kSeam: the second face meeting at the seam here (kNoFace otherwise; may belong to another
+  /// component); `n_P` is then normalised(n(point) + n(seam_face at p_P)), the corner bisector.
+  std::uint32_t seam_face = kNoFace;
 };
 
 /// Outcome of find_surface_path.
@@ -145,6 +166,7 @@ enum class SurfacePathStatus {
   kOk,
   kNoRoute,      ///< two consecutive picks are on unconnected parts of the mesh
   kPlaneFailed,  ///< kPlane: the section leaves the surface (boundary) before the next pick
+  kSeamPickOff,  ///< kSeam: a pick is farther than seam_tolerance from every seam edge
 };
 
 /// Statistics of a path.
@@ -154,6 +176,9 @@ struct SurfacePathStats {
   std::size_t pass_cap_hits = 0;         ///< segments that hit max_straightening_passes
   std::size_t fallback_segments = 0;     ///< segments left as edge paths (non-manifold fans)
   std::size_t feature_crossings = 0;     ///< feature edges crossed
+  std::size_t seam_edges = 0;            ///< kSeam: seam edges found (concave + contact)
+  std::size_t seam_contact_edges = 0;    ///< kSeam: of which contact edges between components
+  double max_seam_snap = 0.0;            ///< kSeam: largest pick-to-seam distance (m)
 };
 
 /// A path through all picks, in order.
@@ -161,6 +186,7 @@ struct SurfacePath {
   SurfacePathStatus status = SurfacePathStatus::kOk;
   std::string message;          ///< empty when ok; names the segment "picks I and I+1" (from 1)
   std::size_t bad_segment = 0;  ///< 0-based index of the failing segment (pick i → i+1)
+  std::size_t bad_pick = 0;     ///< kSeamPickOff: 0-based index of the pick off the seam
   /// The path as computed, before resampling: picks, every edge crossing and vertex touched.
   std::vector<SurfacePathPoint> exact;
   /// Resampled at `SurfacePathOptions::step`, keeping picks and feature crossings.
