@@ -7,33 +7,13 @@
 #include <vector>
 
 #include "urcam/core/branch_choice.hpp"
-#include "urcam/robots/robot_loader.hpp"
+#include "bench_drawing_path.hpp"
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-const urcam::RobotModel& ur5() {
-  static const urcam::RobotModel robot = urcam::robots::load_robot("ur5");
-  return robot;
-}
-
-std::vector<urcam::Isometry3> drawing_path(int n) {
-  std::vector<urcam::Isometry3> X;
-  urcam::Matrix3 R;
-  R.col(0) = urcam::Vector3(1.0, 0.0, 0.0);
-  R.col(1) = urcam::Vector3(0.0, 0.0, 1.0);
-  R.col(2) = urcam::Vector3(0.0, -1.0, 0.0);
-  for (int k = 0; k < n; ++k) {
-    const double t = 2.0 * kPi * k / n;
-    urcam::Isometry3 T = urcam::Isometry3::Identity();
-    T.linear() = R;
-    T.translation() =
-        urcam::Vector3(0.15 * std::sin(3.0 * t), -0.5, 0.35 + 0.15 * std::sin(4.0 * t));
-    X.push_back(T);
-  }
-  return X;
-}
+using urcam::bench::drawing_path;
+using urcam::bench::kPi;
+using urcam::bench::ur5;
 
 // Arguments: N, free-Z samples (0 = free-Z off).
 void BM_ChooseBranches(benchmark::State& state) {
