@@ -25,7 +25,7 @@ urcam_set_warnings(bench_retime)
 # (urcam::core mesh). Run: build/benchmarks/bench_mesh --benchmark_repetitions=5
 # --benchmark_report_aggregates_only=true
 add_executable(bench_mesh bench_mesh.cpp)
-target_link_libraries(bench_mesh PRIVATE urcam::core benchmark::benchmark)
+target_link_libraries(bench_mesh PRIVATE urcam::core urcam::solvers benchmark::benchmark)
 urcam_set_warnings(bench_mesh)
 
 # Stage 1 of the joint-path solver (urcam::core choose_branches) on a drawing in front of a UR5,
@@ -57,3 +57,10 @@ urcam_set_warnings(bench_collision)
 add_executable(bench_path_nlp bench_path_nlp.cpp)
 target_link_libraries(bench_path_nlp PRIVATE urcam::solvers urcam::robots benchmark::benchmark)
 urcam_set_warnings(bench_path_nlp)
+
+# Numeric IK (urcam::core numeric_ik) on 10 000 random reachable UR5 poses from random seeds:
+# success rate and median per solve. Run: build/benchmarks/bench_numeric_ik
+# --benchmark_repetitions=9 --benchmark_report_aggregates_only=true
+add_executable(bench_numeric_ik bench_numeric_ik.cpp)
+target_link_libraries(bench_numeric_ik PRIVATE urcam::robots benchmark::benchmark)
+urcam_set_warnings(bench_numeric_ik)

@@ -6,7 +6,7 @@ add_library(urcam_core
   src/kinematic_chain.cpp
   src/ur_kinematics.cpp
   src/ur_geometry_fit.cpp
-  src/robot_model.cpp
+  src/robot_model.cpp src/numeric_ik.cpp
   src/urscript_writer.cpp
   src/urscript_functions.cpp
   src/urscript_lexer.cpp

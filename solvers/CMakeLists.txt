@@ -24,6 +24,7 @@ add_library(urcam_solvers
   src/mesh_query.cpp
   src/path_problem.cpp
   src/path_solve.cpp
+  src/coupled_timing.cpp
 )
 add_library(urcam::solvers ALIAS urcam_solvers)
 set_target_properties(urcam_solvers PROPERTIES EXPORT_NAME solvers OUTPUT_NAME urcam_solvers

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -553,8 +554,8 @@ TEST(CliErrors, MalformedUrdfShowsLoaderMessage) {
   fs::remove(file, ec);
 }
 
-// A valid 6R chain that is not a UR geometry (all axes parallel): FK works, IK is refused.
-TEST(CliErrors, NonUrGeometryHasFkButNoAnalyticIk) {
+// A valid 6R chain that is not a UR geometry (all axes parallel): FK works, IK is numeric.
+TEST(CliErrors, NonUrGeometryGetsNumericIk) {
   const fs::path file = temp_path("planar6r.urdf");
   {
     std::ofstream out(file);
@@ -575,9 +576,38 @@ TEST(CliErrors, NonUrGeometryHasFkButNoAnalyticIk) {
   const RunResult fk = run_urcam({"fk", "--robot", file.string(), "--joints", "0,0,0,0,0,0"});
   ASSERT_EQ(fk.exit_code, 0) << describe(fk);
   EXPECT_EQ(fk.out, "p[0.600000, 0.000000, 0.000000, 0.000000, 0.000000, 0.000000]\n");
-  const RunResult ik = run_urcam({"ik", "--robot", file.string(), "--pose", "0.6,0,0,0,0,0"});
-  EXPECT_EQ(ik.exit_code, 2) << describe(ik);
-  EXPECT_NE(ik.err.find("not a UR geometry"), std::string::npos) << ik.err;
+  // No closed form: the numeric IK answers. In the chain's plane (x, y, rotation about z) the
+  // pose of FK(0.3, -0.2, 0.4, 0.1, -0.5, 0.2) is reached; 10 cm above the plane it is not.
+  const RunResult fk2 =
+      run_urcam({"fk", "--robot", file.string(), "--joints", "0.3,-0.2,0.4,0.1,-0.5,0.2"});
+  ASSERT_EQ(fk2.exit_code, 0) << describe(fk2);
+  std::string pose = fk2.out.substr(2, fk2.out.find(']') - 2);  // "p[x, y, ...]" -> "x, y, ..."
+  pose.erase(std::remove(pose.begin(), pose.end(), ' '), pose.end());
+  const RunResult ik = run_urcam({"ik", "--robot", file.string(), "--pose", pose, "--json"});
+  ASSERT_EQ(ik.exit_code, 0) << describe(ik);
+  const nlohmann::json j = nlohmann::json::parse(ik.out);
+  EXPECT_EQ(j["method"], "numeric");
+  ASSERT_FALSE(j["solutions"].empty());
+  for (const auto& sol : j["solutions"]) {
+    std::string q;
+    for (const auto& v : sol["joints"]) {
+      if (!q.empty()) q.append(",");
+      q.append(v.dump());  // full precision
+    }
+    const RunResult back = run_urcam({"fk", "--robot", file.string(), "--joints", q});
+    EXPECT_EQ(back.out, fk2.out) << q;
+  }
+  std::string above = pose;
+  {
+    // z is the third value: 0 for this planar chain.
+    std::size_t c1 = above.find(',');
+    std::size_t c2 = above.find(',', c1 + 1);
+    std::size_t c3 = above.find(',', c2 + 1);
+    above.replace(c2 + 1, c3 - c2 - 1, "0.1");
+  }
+  const RunResult off = run_urcam({"ik", "--robot", file.string(), "--pose", above});
+  EXPECT_EQ(off.exit_code, 3) << describe(off);
+  EXPECT_NE(off.err.find("numeric IK"), std::string::npos) << off.err;
   std::error_code ec;
   fs::remove(file, ec);
 }

@@ -10,3 +10,7 @@ urcam_add_gtest(collision_cli_test SOURCES collision_cli_test.cpp
 add_dependencies(collision_cli_test urcam)
 target_compile_definitions(collision_cli_test PRIVATE URCAM_CLI_EXE="$<TARGET_FILE:urcam>"
   URCAM_ROBOTS_DATA_DIR="${PROJECT_SOURCE_DIR}/robots/data")
+# Issue 7's scenarios through solve_path: a seam along a wall (free Z used / first collision
+# reported), a fillet weld round a tube on a plate (../shared), self-collision.
+urcam_add_gtest(collision_scenarios_test SOURCES collision_scenarios_test.cpp
+  LIBS urcam::solvers urcam::robots urcam::core)

@@ -343,9 +343,24 @@ TEST(Collision, SelfCollisionAtAFoldedElbowNotAtZeroOrHome) {
   }
   const CellClearance c = query.query(folded);
   EXPECT_TRUE(c.collision);
-  EXPECT_EQ(c.worst.body_a, "forearm_link");
-  EXPECT_EQ(c.worst.body_b, "shoulder_link");
+  // Folded by 3 rad at the elbow, the wrist lies on the upper arm (the deepest overlap) and the
+  // forearm's far end dips into the shoulder: the worst pair is the deepest of all pairs, and
+  // every pair's own distance agrees in sign.
+  EXPECT_EQ(c.worst.body_a, "wrist_1_link");
+  EXPECT_EQ(c.worst.body_b, "upper_arm_link");
   EXPECT_GT(c.penetration_depth, 0.01);
+  EXPECT_NEAR(c.worst.distance, -c.penetration_depth, 1e-12);
+  int overlapping = 0;
+  for (int i = 0; i < static_cast<int>(query.scene().pairs().size()); ++i) {
+    const solvers::PairDistance pd = query.pair_distance(folded, i);
+    ASSERT_TRUE(pd.ok && pd.exact) << pd.message;
+    EXPECT_GE(pd.witness.distance, c.worst.distance) << pd.witness.body_a << " vs " << pd.witness.body_b;
+    if (pd.witness.body_a == "forearm_link" && pd.witness.body_b == "shoulder_link") {
+      EXPECT_LT(pd.witness.distance, -0.01);
+    }
+    overlapping += pd.witness.distance < 0.0 ? 1 : 0;
+  }
+  EXPECT_GE(overlapping, 2);
   // Adjacent links are never paired; the forearm is checked against the shoulder and the base.
   const CollisionScene& scene = query.scene();
   for (const auto& [a, b] : scene.pairs()) {

@@ -355,6 +355,119 @@ TEST(SolvePath, FreeZAvoidsTheJointLimit) {
   EXPECT_GT(turned, 0.5);  // the tool really turned about Z to stay inside the limits
 }
 
+// ---- wrist singularity of a horizontal pen (examples/tumbler) --------------------------------
+
+constexpr double kPen = 0.1;             // TCP 100 mm along the flange Z (tcp_offset)
+constexpr double kCylinderDistance = 0.45;  // axis of the cylinder at Base (0, -D)
+constexpr double kCylinderRadius = 0.04;
+
+/// The pen horizontal, pointing into the wall of a vertical cylinder at the angles (deg) round
+/// its axis (90 deg faces the robot), 55 mm up; tool X vertical.
+std::vector<Isometry3> pen_round_cylinder(const std::vector<double>& angles_deg) {
+  std::vector<Isometry3> t;
+  for (const double a : angles_deg) {
+    const Vector3 n(std::cos(a * kPi / 180.0), std::sin(a * kPi / 180.0), 0.0);
+    Isometry3 X = Isometry3::Identity();
+    X.translation() = Vector3(0.0, -kCylinderDistance, 0.055) + kCylinderRadius * n;
+    const Vector3 z = -n;
+    const Vector3 x = Vector3::UnitZ();
+    X.linear().col(0) = x;
+    X.linear().col(1) = z.cross(x);
+    X.linear().col(2) = z;
+    t.push_back(X);
+  }
+  return t;
+}
+
+/// Closed form (UR DH of the facts sheet): with the tool axis z horizontal, axis 6 is parallel
+/// to axes 2-4 (q5 = 0 or pi) exactly when the wrist point p5 = tip - (d6 + pen) z has
+/// z . p5 = d4; on the cylinder z . tip = D sin(a) - r, so the singular angles are
+/// asin((d4 + d6 + pen + r) / D) and 180 deg minus it (47.4 and 132.6 deg for the UR5).
+double singular_angle_deg() {
+  const auto& dh = urcam::test::kUr5;
+  return std::asin((dh.d4 + dh.d6 + kPen + kCylinderRadius) / kCylinderDistance) * 180.0 / kPi;
+}
+
+std::vector<double> degrees(double from, double to, int n) {
+  std::vector<double> a;
+  for (int k = 0; k < n; ++k) a.push_back(from + (to - from) * k / (n - 1));
+  return a;
+}
+
+PathSolveOptions round_pen_options() {
+  PathSolveOptions o = base_options();
+  o.stage1.speed = 0.03;
+  o.stage1.free_z_range = kPi;
+  o.stage1.free_z_samples = 8;
+  return o;
+}
+
+TEST(SolvePath, HorizontalPenMeetsTheWristSingularityWhereTheClosedFormSays) {
+  const double a_star = singular_angle_deg();
+  ASSERT_NEAR(a_star, 47.4, 0.05);
+  // Rotating the tool about its own axis (free-Z) cannot move q5: with the TCP on the flange Z
+  // axis the wrist point and the tool axis fix q1..q5, only q6 turns. The |sin q5| of the IK
+  // branches are the same for every rotation.
+  for (const Isometry3& X : pen_round_cylinder({30.0, a_star + 0.2, 90.0, 140.0})) {
+    std::vector<double> ref;
+    for (const double theta : {0.0, 0.7, 2.0, -2.9}) {
+      const Isometry3 Xr = X * Eigen::AngleAxisd(theta, Vector3::UnitZ());
+      const urcam::IkSolutions ik = ur5().inverse_tcp(Xr, tcp_offset());
+      ASSERT_TRUE(ik.ok()) << ik.reason;
+      std::vector<double> s;
+      for (int i = 0; i < ik.count; ++i) s.push_back(std::abs(std::sin(ik.q[i][4])));
+      std::sort(s.begin(), s.end());
+      if (ref.empty()) ref = s;
+      ASSERT_EQ(s.size(), ref.size());
+      for (std::size_t i = 0; i < s.size(); ++i) EXPECT_NEAR(s[i], ref[i], 1e-9) << theta;
+    }
+  }
+
+  // The 30..150 deg arc (the former examples/tumbler): stage 1 has no branch that avoids the
+  // singularity, at any sampling. Its path crosses q5 = 0 once, between the waypoints that
+  // bracket one of the two closed-form angles.
+  PathSolveOptions s1 = round_pen_options();
+  s1.run_stage2 = false;
+  const std::vector<double> wide = degrees(30.0, 150.0, 121);
+  const PathSolveResult w = urcam::solvers::solve_path(ur5(), pen_round_cylinder(wide), s1);
+  ASSERT_TRUE(w.ok()) << w.message;
+  std::vector<double> crossings;
+  for (std::size_t k = 0; k + 1 < w.q.size(); ++k) {
+    if (std::sin(w.q[k][4]) * std::sin(w.q[k + 1][4]) < 0.0) {
+      crossings.push_back(0.5 * (wide[k] + wide[k + 1]));
+    }
+  }
+  ASSERT_EQ(crossings.size(), 1u);
+  EXPECT_LE(std::min(std::abs(crossings[0] - a_star), std::abs(crossings[0] - (180.0 - a_star))),
+            0.5);
+
+  // A waypoint 0.01 deg past either singular angle: the solved path (stage 2 may turn the tool
+  // about Z, nothing else) is reported singular there.
+  std::vector<double> with_near = wide;
+  with_near.push_back(a_star + 0.01);
+  with_near.push_back(180.0 - a_star - 0.01);
+  std::sort(with_near.begin(), with_near.end());
+  const PathSolveOptions o = round_pen_options();
+  const PathSolveResult s = urcam::solvers::solve_path(ur5(), pen_round_cylinder(with_near), o);
+  EXPECT_EQ(s.status, PathSolveStatus::kSingular) << s.message;
+  ASSERT_TRUE(s.failed_index.has_value()) << s.message;
+  const double failed_at = with_near[*s.failed_index];
+  EXPECT_TRUE(failed_at == a_star + 0.01 || failed_at == 180.0 - a_star - 0.01) << failed_at;
+  EXPECT_NE(s.message.find("wrist singularity"), std::string::npos) << s.message;
+
+  // 60..120 deg (examples/tumbler now) stays on the safe side of both angles: solved, no
+  // crossing, |sin q5| well above the threshold.
+  const std::vector<double> narrow = degrees(60.0, 120.0, 121);
+  const auto targets = pen_round_cylinder(narrow);
+  const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, o);
+  ASSERT_TRUE(r.ok()) << r.message << " / " << r.statistics.solver_message;
+  expect_meets(targets, r, o, 1e-9);
+  for (std::size_t k = 0; k < r.q.size(); ++k) {
+    EXPECT_GE(r.margins[k].wrist, 0.15) << k;
+    if (k > 0) EXPECT_GT(std::sin(r.q[k][4]) * std::sin(r.q[k - 1][4]), 0.0) << k;
+  }
+}
+
 TEST(SolvePath, ClearanceConstraintKeepsItsMargin) {
   // A line with 3 mm position tolerance: the joint-smoothest path bulges off the line. A plane
   // parallel to the line on the bulge side, closer than the free bulge, must then be respected.

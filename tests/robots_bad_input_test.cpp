@@ -52,9 +52,22 @@ TEST(RobotLoader, AcceptsAWellFormedChain) {
   EXPECT_EQ(robot.name(), "test");
   EXPECT_NEAR(robot.forward(JointVector::Zero()).translation().z(), 0.6, 1e-15);
   EXPECT_NEAR(robot.limits().position.upper[2], 3.0, 0.0);
-  // Six parallel joints are not a UR geometry: analytic IK says so instead of guessing.
+  // Six parallel joints are not a UR geometry: no closed form, so IK is numeric. The chain is
+  // planar (every axis along Base z): a pose in its plane is reached, one above it is not.
   EXPECT_FALSE(robot.ur_geometry().exact);
-  EXPECT_FALSE(robot.inverse(robot.forward(JointVector::Zero())).ok());
+  EXPECT_FALSE(robot.has_analytic_ik());
+  const JointVector q = (JointVector() << 0.3, -0.2, 0.4, 0.1, -0.5, 0.2).finished();
+  const Isometry3 X = robot.forward(q);
+  const IkSolutions in_plane = robot.inverse(X);
+  ASSERT_TRUE(in_plane.ok()) << in_plane.reason;
+  for (int i = 0; i < in_plane.count; ++i) {
+    const Isometry3 Y = robot.forward(in_plane.q[static_cast<std::size_t>(i)]);
+    EXPECT_LT((Y.translation() - X.translation()).norm(), 1e-9);
+    EXPECT_LT((Y.linear() - X.linear()).norm(), 1e-9);
+  }
+  Isometry3 above = X;
+  above.translation().z() += 0.1;
+  EXPECT_FALSE(robot.inverse(above).ok());
 }
 
 TEST(RobotLoader, MalformedXml) {

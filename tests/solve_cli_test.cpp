@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <utility>
@@ -331,6 +332,187 @@ TEST(SolveCli, BadStageTwoFlagsExitTwo) {
       {{"--position-tol", "-1mm"}, "--position-tol: expected a length >= 0, got '-1mm'"},
       {{"--tilt-tol", "95deg"}, "--tilt-tol: expected an angle in [0, 90deg), got '95deg'"},
       {{"--max-iter", "0"}, "--max-iter: expected an integer >= 1, got '0'"},
+  };
+  for (const auto& [extra, message] : cases) {
+    std::vector<std::string> args = {"solve", in.string(), "-o", out.string(), "--robot", "ur5"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = run_urcam(args);
+    EXPECT_EQ(r.exit_code, 2) << describe(r);
+    EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+/// Sum over waypoints and joints of the squared second difference of the written joints (rad^2).
+double second_difference_sum(const urcam::Trajectory& t) {
+  double sum = 0.0;
+  for (std::size_t k = 1; k + 1 < t.waypoints.size(); ++k) {
+    sum += (*t.waypoints[k - 1].q - 2.0 * *t.waypoints[k].q + *t.waypoints[k + 1].q).squaredNorm();
+  }
+  return sum;
+}
+
+TEST(SolveCli, ObjectiveWeightFlagsChangeTheResult) {
+  TempFiles files;
+  // A smooth path with a +-0.4 mm zig-zag across it (a noisy scan): inside 1 mm / 2 deg the
+  // NLP may straighten it, if the smoothing weights ask for it.
+  urcam::Trajectory noisy = pose_path(60);
+  for (std::size_t k = 0; k < noisy.waypoints.size(); ++k) {
+    (*noisy.waypoints[k].pose_BT)[0] += (k % 2 == 0 ? 4e-4 : -4e-4);
+  }
+  const auto in = files.make("path.csv", urcam::format_trajectory_csv(noisy));
+  const std::vector<std::string> base = {"--robot",      "ur5", "--position-tol", "1mm",
+                                         "--tilt-tol",   "2deg"};
+  std::filesystem::path last_report;
+  const auto solve = [&](const std::string& name, const std::vector<std::string>& extra) {
+    const std::filesystem::path out = files.name(name);  // each name() is a new unique path
+    last_report = files.name(name + ".json");
+    std::vector<std::string> args = {"solve", in.string(), "-o", out.string(),
+                                     "--report", last_report.string()};
+    args.insert(args.end(), base.begin(), base.end());
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = run_urcam(args);
+    EXPECT_EQ(r.exit_code, 0) << describe(r);
+    return urcam::read_trajectory_csv(out);
+  };
+  const urcam::Trajectory plain = solve("plain.csv", {});
+  const urcam::Trajectory smooth = solve("smooth.csv", {"--weight-accel", "1000"});
+  const urcam::Trajectory rough = solve("rough.csv", {"--weight-accel", "0", "--weight-step", "0"});
+  ASSERT_EQ(plain.waypoints.size(), 60u);
+  ASSERT_EQ(smooth.waypoints.size(), 60u);
+  ASSERT_EQ(rough.waypoints.size(), 60u);
+  // 100x the second-difference weight (default 10): a measurably smoother joint path.
+  const double s_plain = second_difference_sum(plain);
+  const double s_smooth = second_difference_sum(smooth);
+  const double s_rough = second_difference_sum(rough);
+  // Without the smoothing terms the zig-zag stays (0.0185 rad^2 here); the default weights
+  // remove most of it (0.0139, near the path's own curvature, 0.0138); 100x more cannot do
+  // worse than the default.
+  EXPECT_GT(s_rough, 1.2 * s_plain) << s_rough << " vs " << s_plain;
+  EXPECT_LE(s_smooth, s_plain * (1.0 + 1e-9)) << s_smooth << " vs " << s_plain;
+  std::printf("second differences (rad^2): weights 0 %.6g, default %.6g, accel 1000 %.6g\n", s_rough, s_plain, s_smooth);
+  // Per-joint and per-term forms are accepted and reported.
+  solve("joints.csv", {"--weight-step", "1,1,1,2,2,2", "--weight-singularity", "1e-3,1e-4,0",
+                       "--weight-orientation", "0.01"});
+  const auto j =
+      nlohmann::json::parse(urcam::test::read_text(last_report));
+  const auto& w = j["options"]["weights"];
+  EXPECT_EQ(w["step"], nlohmann::json::parse("[1,1,1,2,2,2]"));
+  EXPECT_EQ(w["accel"], nlohmann::json::parse("[10,10,10,10,10,10]"));
+  EXPECT_DOUBLE_EQ(w["wrist"].get<double>(), 1e-3);
+  EXPECT_DOUBLE_EQ(w["elbow"].get<double>(), 1e-4);
+  EXPECT_DOUBLE_EQ(w["shoulder"].get<double>(), 0.0);
+  EXPECT_DOUBLE_EQ(w["tilt"].get<double>(), 0.01);
+  EXPECT_DOUBLE_EQ(w["rotation"].get<double>(), 0.01);
+}
+
+/// Checks the t column of a timed trajectory against its joints and poses: t starts at 0 and
+/// increases; over every segment the mean joint speed |dq_j| / dt is at most v_max_j and the
+/// chord speed of the TCP at most `speed` (a mean never exceeds the maximum it averages).
+/// Returns the duration.
+double check_timing(const urcam::Trajectory& t, double speed) {
+  EXPECT_TRUE(t.waypoints.front().t.has_value());
+  if (!t.waypoints.front().t) return 0.0;
+  EXPECT_EQ(*t.waypoints.front().t, 0.0);
+  const JointVector& v = ur5().limits().velocity;
+  for (std::size_t k = 1; k < t.waypoints.size(); ++k) {
+    const urcam::Waypoint& a = t.waypoints[k - 1];
+    const urcam::Waypoint& b = t.waypoints[k];
+    EXPECT_TRUE(b.t.has_value());
+    if (!b.t) return 0.0;
+    const double dt = *b.t - *a.t;
+    EXPECT_GT(dt, 0.0) << k;
+    const JointVector dq = *b.q - *a.q;
+    EXPECT_LE((dq.array().abs() / v.array()).maxCoeff(), dt * (1.0 + 1e-6)) << k;
+    // Written with 6 decimals: the chord's rounding (1e-6 m) over a ~0.1 s step.
+    const double chord = (b.X_BT().translation() - a.X_BT().translation()).norm();
+    EXPECT_LE(chord, speed * dt * (1.0 + 1e-6) + 2e-6) << k;
+  }
+  return *t.waypoints.back().t;
+}
+
+TEST(SolveCli, RetimeTwoStageAndCoupledWriteAProvenTColumn) {
+  TempFiles files;
+  const urcam::Trajectory path = pose_path(30);
+  const auto in = files.make("path.csv", urcam::format_trajectory_csv(path));
+  double length = 0.0;
+  for (std::size_t k = 1; k < path.waypoints.size(); ++k) {
+    length += (path.waypoints[k].X_BT().translation() - path.waypoints[k - 1].X_BT().translation())
+                  .norm();
+  }
+  double durations[2] = {0.0, 0.0};
+  int i = 0;
+  for (const std::string mode : {"two-stage", "coupled"}) {
+    const auto out = files.name(mode + ".csv");
+    const auto report = files.name(mode + ".json");
+    const auto r = run_urcam({"solve", in.string(), "-o", out.string(), "--robot", "ur5",
+                              "--speed", "50mm", "--position-tol", "0.5mm", "--retime", mode,
+                              "--report", report.string()});
+    ASSERT_EQ(r.exit_code, 0) << describe(r);
+    EXPECT_NE(r.out.find(mode + " timing "), std::string::npos) << r.out;
+    const urcam::Trajectory t = urcam::read_trajectory_csv(out);
+    ASSERT_EQ(t.waypoints.size(), 30u);
+    durations[i] = check_timing(t, 0.05);
+    // Constant process speed along a smooth path: the lower bound (length / speed) plus the
+    // rest-to-rest ends (the arm starts and stops).
+    EXPECT_GE(durations[i], length / 0.05 * (1.0 - 1e-6) - 0.5e-3 * 2 / 0.05);
+    EXPECT_LE(durations[i], length / 0.05 * 1.2);
+    const auto j = nlohmann::json::parse(urcam::test::read_text(report));
+    EXPECT_EQ(j["retime"]["mode"], mode);
+    const auto& res = j["retime"]["result"];
+    if (mode == "two-stage") {
+      EXPECT_EQ(res["status"], "ok") << res.dump();
+      EXPECT_NEAR(res["duration_s"].get<double>(), durations[i], 1e-6);
+      EXPECT_LE(res["max_velocity_ratio_1khz"].get<double>(), 1.0 + 1e-6);
+      EXPECT_LE(res["max_acceleration_ratio_1khz"].get<double>(), 1.0 + 1e-3);
+    } else {
+      EXPECT_EQ(res["status"], "solved") << res.dump();
+      EXPECT_LE(res["max_fd_velocity_ratio"].get<double>(), 1.0 + 1e-6);
+      EXPECT_LE(res["max_fd_acceleration_ratio"].get<double>(), 1.0 + 1e-6);
+      EXPECT_NEAR(res["output"]["duration_s"].get<double>(), durations[i], 1e-6);
+      EXPECT_LE(res["output"]["max_velocity_ratio_1khz"].get<double>(), 1.0 + 1e-6);
+      EXPECT_LE(res["output"]["max_acceleration_ratio_1khz"].get<double>(), 1.0 + 1e-3);
+      EXPECT_TRUE(res["two_stage"]["duration_s"].is_number());
+    }
+    ++i;
+  }
+  std::printf("30 waypoints at 50 mm/s: two-stage %.4f s, coupled %.4f s, lower bound %.4f s\n",
+              durations[0], durations[1], length / 0.05);
+}
+
+TEST(SolveCli, BadRetimeFlagsExitTwo) {
+  TempFiles files;
+  const auto in = files.make("path.csv", urcam::format_trajectory_csv(pose_path(5)));
+  const auto out = files.name("traj.csv");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--retime", "fast"}, "--retime: expected none, two-stage or coupled, got 'fast'"},
+      {{"--retime", "coupled", "--solver", "nlopt-slsqp"},
+       "--retime coupled: expected --solver ipopt"},
+      {{"--retime", "coupled", "--allow-partial"},
+       "--retime coupled: expected no --allow-partial"},
+  };
+  for (const auto& [extra, message] : cases) {
+    std::vector<std::string> args = {"solve", in.string(), "-o", out.string(), "--robot", "ur5"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = run_urcam(args);
+    EXPECT_EQ(r.exit_code, 2) << describe(r);
+    EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(SolveCli, BadWeightFlagsExitTwo) {
+  TempFiles files;
+  const auto in = files.make("path.csv", urcam::format_trajectory_csv(pose_path(5)));
+  const auto out = files.name("traj.csv");
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"--weight-step=-1"},
+       "--weight-step: expected one weight or 6 comma-separated weights, each finite and >= 0, "
+       "got '-1'"},
+      {{"--weight-accel", "1,2,3,4,5,nan"},
+       "--weight-accel: value 6 'nan' is not finite"},
+      {{"--weight-singularity", "1,2"}, "--weight-singularity: expected 3 values, got 2"},
+      {{"--weight-orientation", "lots"}, "--weight-orientation"},
   };
   for (const auto& [extra, message] : cases) {
     std::vector<std::string> args = {"solve", in.string(), "-o", out.string(), "--robot", "ur5"};

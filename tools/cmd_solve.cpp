@@ -20,8 +20,10 @@
 #include "urcam/core/branch_choice.hpp"
 #include "urcam/core/file_io.hpp"
 #include "urcam/core/pose.hpp"
+#include "urcam/core/retime.hpp"
 #include "urcam/core/trajectory_csv.hpp"
 #include "urcam/solvers/collision.hpp"
+#include "urcam/solvers/coupled_timing.hpp"
 #include "urcam/solvers/path_problem.hpp"
 #include "urcam/solvers/solve.hpp"
 
@@ -49,8 +51,13 @@ struct SolveArgs {
   std::string tilt_tol = "0";
   int max_iter = 200;
   std::string hessian = "exact";
+  std::optional<std::string> weight_step;         ///< --weight-step W or w1,..,w6
+  std::optional<std::string> weight_accel;        ///< --weight-accel W or w1,..,w6
+  std::optional<std::string> weight_singularity;  ///< --weight-singularity W or wrist,elbow,shoulder
+  std::optional<std::string> weight_orientation;  ///< --weight-orientation W or tilt,rotation
   bool allow_partial = false;
-  CollisionFlags collision;  ///< --tool, --part, --margin, ...: a collision-aware solve
+  std::string retime = "none";  ///< none | two-stage | coupled
+  CollisionFlags collision;     ///< --tool, --part, --margin, ...: a collision-aware solve
 };
 
 /// Diagnostics columns written into TRAJ.csv, one per WaypointMargins field.
@@ -98,6 +105,52 @@ BranchChoiceOptions parse_stage1(const SolveArgs& args) {
   return o;
 }
 
+/// An objective-weight flag: one value for every component, or `count` comma-separated values;
+/// each finite and >= 0.
+std::vector<double> parse_weights(const char* flag, const std::string& text, std::size_t count) {
+  std::vector<double> v;
+  if (text.find(',') == std::string::npos) {
+    v.assign(count, parse_scalar(flag, text, Quantity::kNumber));
+  } else {
+    const std::vector<Quantity> kinds(count, Quantity::kNumber);
+    v = parse_list(flag, text, kinds);
+  }
+  for (const double w : v) {
+    if (!(w >= 0.0) || !std::isfinite(w)) {
+      std::string m = flag;
+      m.append(": expected one weight or ").append(std::to_string(count));
+      m.append(" comma-separated weights, each finite and >= 0, got '").append(text).append("'");
+      throw UsageError(m);
+    }
+  }
+  return v;
+}
+
+/// --weight-* flags into the NLP's objective weights (docs/solve.md, "Objective").
+void parse_objective_weights(const SolveArgs& args, solvers::PathObjectiveWeights& w) {
+  if (args.weight_step) {
+    const std::vector<double> v = parse_weights("--weight-step", *args.weight_step, 6);
+    w.first_difference = Eigen::Map<const JointVector>(v.data());
+  }
+  if (args.weight_accel) {
+    const std::vector<double> v = parse_weights("--weight-accel", *args.weight_accel, 6);
+    w.second_difference = Eigen::Map<const JointVector>(v.data());
+  }
+  if (args.weight_singularity) {
+    const std::vector<double> v =
+        parse_weights("--weight-singularity", *args.weight_singularity, 3);
+    w.wrist = v[0];
+    w.elbow = v[1];
+    w.shoulder = v[2];
+  }
+  if (args.weight_orientation) {
+    const std::vector<double> v =
+        parse_weights("--weight-orientation", *args.weight_orientation, 2);
+    w.tilt = v[0];
+    w.rotation = v[1];
+  }
+}
+
 solvers::PathSolveOptions parse_options(const SolveArgs& args) {
   solvers::PathSolveOptions o;
   o.stage1 = parse_stage1(args);
@@ -139,7 +192,23 @@ solvers::PathSolveOptions parse_options(const SolveArgs& args) {
     m.append(args.hessian).append("'");
     throw UsageError(m);
   }
+  parse_objective_weights(args, o.problem.weights);
   o.allow_partial = args.allow_partial;
+  if (args.retime != "none" && args.retime != "two-stage" && args.retime != "coupled") {
+    std::string m = "--retime: expected none, two-stage or coupled, got '";
+    m.append(args.retime).append("'");
+    throw UsageError(m);
+  }
+  if (args.retime == "coupled" && (o.solver != "ipopt" || !o.run_stage2)) {
+    throw UsageError(
+        "--retime coupled: expected --solver ipopt (the coupled NLP is Ipopt's), got '" +
+        args.solver + "'");
+  }
+  if (args.retime == "coupled" && args.allow_partial) {
+    throw UsageError(
+        "--retime coupled: expected no --allow-partial (the coupled NLP times the "
+        "whole path), got both");
+  }
   return o;
 }
 
@@ -148,6 +217,62 @@ double diagnostic(const solvers::WaypointMargins& m, std::size_t c) {
   const double v[] = {m.position_error, m.tilt,        m.z_rotation,     m.wrist,      m.elbow,
                       m.shoulder,       m.joint_limit, m.manipulability, m.speed_ratio};
   return v[c];
+}
+
+/// The retiming of `--retime`: the model's joint limits, the TCP at --speed, the same grid and
+/// knots as `urcam plan`.
+RetimeOptions timing_options(const RobotModel& model, const solvers::PathSolveOptions& o,
+                             std::size_t waypoints) {
+  RetimeOptions r;
+  r.max_velocity = o.stage1.max_velocity.value_or(model.limits().velocity);
+  r.max_acceleration = model.limits().acceleration;
+  r.max_tcp_speed = o.stage1.speed;
+  r.robot = &model;
+  r.tcp = pose_to_vector(o.stage1.X_FT);
+  r.knots = KnotSpacing::kChordLength;
+  r.grid_intervals = std::max<std::size_t>(2400, 4 * waypoints);
+  return r;
+}
+
+Trajectory joint_path(const std::vector<JointVector>& q, const std::vector<Isometry3>& targets) {
+  Trajectory t;
+  t.waypoints.resize(q.size());
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    t.waypoints[k].q = q[k];
+    t.waypoints[k].pose_BT = pose_to_vector(targets[k]);
+  }
+  return t;
+}
+
+json retime_report(const RetimeResult& r) {
+  return {{"status", to_string(r.status)},
+          {"message", r.message},
+          {"duration_s", r.stats.duration},
+          {"max_velocity_ratio_1khz", r.stats.max_velocity_ratio_1khz},
+          {"max_acceleration_ratio_1khz", r.stats.max_acceleration_ratio_1khz},
+          {"max_tcp_speed_ratio_1khz", r.stats.max_tcp_speed_ratio_1khz},
+          {"process_speed_shortfalls", r.speed_shortfalls.size()}};
+}
+
+json coupled_report(const solvers::CoupledTimingResult& c) {
+  const solvers::CoupledTimingStatistics& s = c.statistics;
+  json j = {{"status", solvers::to_string(c.status)},
+            {"message", c.message},
+            {"nlp_duration_s", c.nlp_duration},
+            {"iterations", s.iterations},
+            {"solver_status", s.solver_status},
+            {"variables", s.variables},
+            {"constraints", s.constraints},
+            {"max_fd_velocity_ratio", s.max_velocity_ratio},
+            {"max_fd_acceleration_ratio", s.max_acceleration_ratio},
+            {"time_s",
+             {{"warm_start", s.warm_start_seconds},
+              {"nlp", s.nlp_seconds},
+              {"retime", s.retime_seconds}}}};
+  j["two_stage"] =
+      c.two_stage_timing.stats.waypoints > 0 ? retime_report(c.two_stage_timing) : json(nullptr);
+  j["output"] = c.timing.stats.waypoints > 0 ? retime_report(c.timing) : json(nullptr);
+  return j;
 }
 
 json report_json(const SolveArgs& args, const solvers::PathSolveOptions& o,
@@ -175,10 +300,21 @@ json report_json(const SolveArgs& args, const solvers::PathSolveOptions& o,
                   {"max_iterations", o.max_iterations},
                   {"tolerance", o.tolerance},
                   {"constraint_tolerance", o.constraint_tolerance}};
+  const solvers::PathObjectiveWeights& w = o.problem.weights;
+  j["options"]["weights"] = {
+      {"step", std::vector<double>(w.first_difference.data(), w.first_difference.data() + 6)},
+      {"accel", std::vector<double>(w.second_difference.data(), w.second_difference.data() + 6)},
+      {"wrist", w.wrist},
+      {"elbow", w.elbow},
+      {"shoulder", w.shoulder},
+      {"tilt", w.tilt},
+      {"rotation", w.rotation}};
   const solvers::PathSolveStatistics& s = r.statistics;
   j["time_s"] = {
       {"stage1", s.stage1_seconds}, {"stage2", s.stage2_seconds}, {"total", s.total_seconds}};
   j["iterations"] = s.iterations;
+  j["nlp_rounds"] = s.nlp_rounds;
+  j["step_rows"] = s.step_rows;
   j["solver_status"] = s.solver_status;
   j["solver_message"] = s.solver_message;
   j["objective"] = std::isfinite(s.objective) ? json(s.objective) : json(nullptr);
@@ -232,13 +368,6 @@ int run_solve(const SolveArgs& args, std::ostream& out) {
     // Pairs enter the NLP's active set 20 mm before they reach their margin.
     o.problem.clearance_activation = scene->margin() + 0.02;
   }
-  if (!model.ur_geometry().exact &&
-      model.ur_geometry().residual > RobotModel::kMaxPolishedResidual) {
-    std::string m = "--robot: ";
-    m.append(model.name()).append(" is not a UR geometry, so it has no analytic IK: ");
-    m.append(model.ur_geometry().message);
-    throw UsageError(m);
-  }
 
   Trajectory path;
   try {
@@ -259,8 +388,40 @@ int run_solve(const SolveArgs& args, std::ostream& out) {
     targets.push_back(path.waypoints[k].X_BT());
   }
 
-  const solvers::PathSolveResult r = solvers::solve_path(model, targets, o);
-  write_report(args, report_json(args, o, r, targets.size()));
+  solvers::PathSolveResult r;
+  std::optional<RetimeResult> timed;  // the t column with --retime two-stage | coupled
+  json timing_report = nullptr;
+  if (args.retime == "coupled") {
+    solvers::CoupledTimingOptions co;
+    co.retime = timing_options(model, o, targets.size());
+    solvers::CoupledTimingResult c = solvers::solve_path_coupled(model, targets, o, co);
+    timing_report = coupled_report(c);
+    r = std::move(c.warm_start);
+    if (c.ok()) {
+      r.q = std::move(c.q);
+      r.margins = std::move(c.margins);
+      timed = std::move(c.timing);
+    } else if (r.ok()) {
+      r.status = c.status;
+      r.message = c.message;
+      r.failed_index = c.failed_index;
+      r.q.clear();
+    }
+  } else {
+    r = solvers::solve_path(model, targets, o);
+    if (args.retime == "two-stage" && r.ok()) {
+      timed = retime(joint_path(r.q, targets), timing_options(model, o, targets.size()));
+      timing_report = retime_report(*timed);
+      if (!timed->ok()) {
+        r.status = solvers::PathSolveStatus::kSolverFailure;
+        r.message = "retiming: " + timed->message;
+        r.q.clear();
+      }
+    }
+  }
+  json report = report_json(args, o, r, targets.size());
+  report["retime"] = {{"mode", args.retime}, {"result", timing_report}};
+  write_report(args, report);
   std::string failure;
   if (!r.ok()) {
     failure = args.input;
@@ -288,6 +449,7 @@ int run_solve(const SolveArgs& args, std::ostream& out) {
   for (std::size_t k = 0; k < path.waypoints.size(); ++k) {
     Waypoint& w = path.waypoints[k];
     w.q = r.q[k];
+    if (timed) w.t = timed->trajectory.waypoints[k].t;
     const Isometry3 X = model.forward(r.q[k]) * o.stage1.X_FT;
     if ((X.translation() - targets[k].translation()).norm() > 1e-9 ||
         rotation_angle_between(X.linear(), targets[k].linear()) > 1e-9) {
@@ -344,6 +506,9 @@ int run_solve(const SolveArgs& args, std::ostream& out) {
       << format_fixed(100.0 * worst_ratio, 2) << " % of the speed limit at "
       << format_fixed(o.stage1.speed, 6) << " m/s, min |sin q5| " << format_fixed(min_wrist, 4);
   if (moved > 0) out << ", " << moved << " poses written as reached";
+  if (timed) {
+    out << ", " << args.retime << " timing " << format_fixed(timed->stats.duration, 3) << " s";
+  }
   out << ", " << format_fixed(s.stage1_seconds, 3) << " + " << format_fixed(s.stage2_seconds, 3)
       << " s.\n";
   return kExitOk;
@@ -386,6 +551,25 @@ CommandRunner add_solve_command(CLI::App& app) {
                   "Stage 2 iteration limit (NLopt: evaluations). Default 200");
   cmd->add_option("--hessian", args->hessian,
                   "exact (default: analytic Hessian of the Lagrangian) or lbfgs");
+  cmd->add_option("--weight-step", args->weight_step,
+                  "Stage 2 weight of the squared joint step (q[k+1]-q[k])^2, 1/rad^2, >= 0: one "
+                  "value or w1,..,w6 per joint. Default 1");
+  cmd->add_option("--weight-accel", args->weight_accel,
+                  "Stage 2 weight of the squared second difference (q[k-1]-2q[k]+q[k+1])^2 "
+                  "(smoothness), 1/rad^2, >= 0: one value or w1,..,w6. Default 10");
+  cmd->add_option("--weight-singularity", args->weight_singularity,
+                  "Stage 2 weight of the singularity terms (dimensionless, >= 0; each term "
+                  "equals its weight at the singularity): one value or wrist,elbow,shoulder. "
+                  "Default 1e-4");
+  cmd->add_option("--weight-orientation", args->weight_orientation,
+                  "Stage 2 pull towards the target orientation, w (1 - cos angle) "
+                  "(dimensionless, >= 0): one value or tilt,rotation. Default 1e-4");
+  cmd->add_option("--retime", args->retime,
+                  "Timing of the t column: none (default: joints only; time them with urcam "
+                  "retime), two-stage (solve, then time-optimal retiming at --speed under the "
+                  "model's joint speed and acceleration limits), or coupled (the step times are "
+                  "variables of the same NLP, so --position-tol / --tilt-tol / --free-z can buy "
+                  "speed; then the same retiming proves the limits). See docs/retime.md");
   cmd->add_flag("--allow-partial", args->allow_partial,
                 "On failure write the feasible prefix (still exit 3, says so)");
   cmd->add_option("--report", args->report,

@@ -123,11 +123,8 @@ int run_ik(const IkArgs& args, std::ostream& out) {
   if (args.near) near = parse_joints("--near", *args.near);
   const RobotModel model = load_robot_from_flags(args.robot);
 
-  if (!model.ur_geometry().exact) {
-    throw UsageError(
-        "--robot: " + model.name() +
-        " is not a UR geometry, so it has no analytic IK: " + model.ur_geometry().message);
-  }
+  // A chain that is not a UR geometry gets its solutions from the numeric IK (RobotModel::inverse
+  // says which in `method`): a search that may miss a branch the closed form would give.
   IkOptions options;
   options.hint = near;
   const Isometry3 X_BF = X_BT * X_FT.inverse();
@@ -172,6 +169,7 @@ int run_ik(const IkArgs& args, std::ostream& out) {
     j["flange"] = to_json_array(pose_to_vector(X_BF));
     j["near"] = near ? to_json_array(*near) : json(nullptr);
     j["all_turns"] = args.all_turns;
+    j["method"] = model.has_analytic_ik() ? "analytic" : "numeric";
     j["status"] = unreachable.empty() ? "ok" : "unreachable";
     if (!unreachable.empty()) j["reason"] = unreachable;
     json list = json::array();

@@ -1,9 +1,11 @@
 #include "urcam/core/robot_model.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <utility>
 
+#include "urcam/core/numeric_ik.hpp"
 #include "urcam/core/pose.hpp"
 
 namespace urcam {
@@ -40,15 +42,18 @@ RobotModel::RobotModel(RobotDescription description) : d_(std::move(description)
   fit_ = fit_ur_geometry(d_.chain);
   X_0B_ = fit_.X_B0.inverse();
   X_T6_ = fit_.X_6T.inverse();
+  // A fit that stopped early (coincident axes) leaves residual 0 with exact false: no closed form.
+  analytic_ = fit_.exact || (fit_.residual > 0.0 && fit_.residual <= kMaxPolishedResidual);
+  // A fit that ran through gives a UR geometry near the chain (or not): its closed-form solutions
+  // are good seeds for the numeric IK of UR-like chains and harmless ones otherwise.
+  const UrDhParameters& dh = fit_.dh;
+  fit_seeds_ = fit_.residual > 0.0 && std::isfinite(fit_.residual) &&
+               std::isfinite(dh.d1 + dh.a2 + dh.a3 + dh.d4 + dh.d5 + dh.d6) &&
+               X_0B_.matrix().allFinite() && X_T6_.matrix().allFinite();
 }
 
 IkSolutions RobotModel::inverse(const Isometry3& X_BT, const IkOptions& options) const {
-  if (!(fit_.residual <= kMaxPolishedResidual)) {
-    IkSolutions out;
-    out.status = IkStatus::kUnreachable;
-    out.reason = "not a UR geometry: analytic IK unavailable for this chain";
-    return out;
-  }
+  if (!analytic_) return inverse_numeric(X_BT, options);
   const Isometry3 X_06 = X_0B_ * X_BT * X_T6_;
   if (fit_.residual <= kExactResidual) return ur_ik(fit_.dh, X_06, options);
   // The fitted geometry is off by up to the residual: near the reach boundaries its closed form
@@ -89,6 +94,63 @@ IkSolutions RobotModel::inverse(const Isometry3& X_BT, const IkOptions& options)
   if (out.count == 0) {
     out.status = IkStatus::kUnreachable;
     out.reason = "analytic seeds of the fitted UR geometry did not converge on this chain";
+  }
+  return out;
+}
+
+IkSolutions RobotModel::inverse_numeric(const Isometry3& X_BT, const IkOptions& options) const {
+  // Seeds: the hint, then the closed-form solutions of the fitted UR geometry, then random ones.
+  std::array<JointVector, 1 + IkSolutions::kMaxSolutions> seeds;
+  int n = 0;
+  if (options.hint) seeds[static_cast<std::size_t>(n++)] = *options.hint;
+  if (fit_seeds_ && X_BT.matrix().allFinite()) {
+    IkOptions seed_options;
+    seed_options.reach_tolerance = 1e-3;
+    seed_options.keep_clamped_seeds = true;
+    const IkSolutions fitted = ur_ik(fit_.dh, X_0B_ * X_BT * X_T6_, seed_options);
+    for (int i = 0; i < fitted.count; ++i) {
+      seeds[static_cast<std::size_t>(n++)] = fitted.q[static_cast<std::size_t>(i)];
+    }
+  }
+  NumericIkWorkspace ws;
+  const NumericIkSolutions sol =
+      numeric_ik_all(d_.chain, d_.limits.position, X_BT, ws, NumericIkOptions{}, seeds.data(), n);
+  IkSolutions out;
+  switch (sol.status) {
+    case NumericIkStatus::kConverged:
+      break;
+    case NumericIkStatus::kInvalidInput:
+      out.status = IkStatus::kInvalidPose;
+      out.reason = "pose not finite or rotation not orthonormal";
+      return out;
+    case NumericIkStatus::kOutOfReach:
+      out.status = IkStatus::kUnreachable;
+      out.reason = "out of reach: farther from joint 1 than the chain reaches (numeric IK)";
+      return out;
+    case NumericIkStatus::kJointLimit:
+      out.status = IkStatus::kUnreachable;
+      out.reason =
+          "numeric IK (not a UR geometry): no seed converged inside the joint limits, the best "
+          "attempt stopped at a limit";
+      return out;
+    case NumericIkStatus::kNotConverged:
+      out.status = IkStatus::kUnreachable;
+      out.reason =
+          "numeric IK (not a UR geometry): no seed converged, the pose is out of reach or at its "
+          "boundary";
+      return out;
+  }
+  // Same convention as the analytic paths: each joint in (-pi, pi], expanded into the limits by
+  // the caller. The first kMaxSolutions in the deterministic order found are kept.
+  constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+  for (int i = 0; i < sol.count && out.count < IkSolutions::kMaxSolutions; ++i) {
+    JointVector q = sol.q[static_cast<std::size_t>(i)];
+    for (int j = 0; j < kNumJoints; ++j) {
+      q[j] -= kTwoPi * std::ceil((q[j] - 0.5 * kTwoPi) / kTwoPi);
+    }
+    out.q[static_cast<std::size_t>(out.count)] = q;
+    out.singularity[static_cast<std::size_t>(out.count)] = kIkRegular;
+    ++out.count;
   }
   return out;
 }

@@ -1,12 +1,16 @@
 // Per-thread clearance queries over a CollisionScene: distances, witnesses, gradients, and the
 // conservative-advancement segment check.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "collision_internal.hpp"
+#include "fcl/narrowphase/detail/convexity_based_algorithm/minkowski_diff.h"
 
 namespace urcam::solvers {
 namespace {
@@ -28,6 +32,7 @@ struct PieceResult {
   Vector3 p_b = Vector3::Zero();
   Vector3 n_ab = Vector3::Zero();  // unit normal from a to b (zero when undefined)
   double depth = 0.0;
+  bool bound_only = false;  // distance is only a lower bound (the pair was pruned)
 };
 
 /// Lower bound on the distance between two world AABBs (centre, half extents).
@@ -36,11 +41,263 @@ double aabb_gap(const Vector3& ca, const Vector3& ha, const Vector3& cb, const V
   return gap.norm();
 }
 
+/// Exact distance from a convex FCL primitive K to a triangle-mesh BVH M below a cutoff, by our
+/// own branch and bound over FCL's BVH nodes with FCL's GJK for the triangles (FCL 0.7's
+/// mesh–shape traversal bounds the whole shape by one loose bounding volume and tests hundreds
+/// of triangles per query; see docs/collision.md "Speed").
+///
+/// Pruning uses separating-plane lower bounds: for a unit direction n, every point x of a node
+/// and k of K satisfy |x − k| ≥ n·x − n·k, so min_node(n·x) − max_K(n·k) is a lower bound on
+/// their distance. Directions: K's axis both ways, the normal of the best pair so far, and the
+/// direction from K's centre to the node's centre. A node (or triangle) whose bound is not below
+/// the best distance so far cannot improve it and is skipped: the result is the exact minimum
+/// over the triangles, computed by the same GJK as FCL's own traversal.
+class ShapeMeshDistance {
+ public:
+  enum class Outcome {
+    kExact,    ///< distance < cutoff, exact, with witness points
+    kBounded,  ///< every triangle is at least `cutoff` away
+    kOverlap,  ///< a triangle touches or overlaps K: the caller measures the depth
+    kError,    ///< GJK failed on a triangle
+  };
+
+  struct Result {
+    Outcome outcome = Outcome::kBounded;
+    double distance = kInf;
+    Vector3 p_K = Vector3::Zero();  // in M
+    Vector3 p_M = Vector3::Zero();  // in M
+    int triangle = -1;
+  };
+
+  /// `X_MK`: pose of K in M. `hint`: a triangle to try first (the last query's closest), or −1.
+  template <typename BV, typename Shape, typename Solver>
+  Result run(const fcl::BVHModel<BV>& mesh, const Shape& shape, const fcl::Transform3d& X_MK,
+             double cutoff, int hint, const Solver& solver) {
+    shape_ = &shape;
+    X_MK_ = X_MK;
+    c_K_ = X_MK * (0.5 * (shape.aabb_local.min_ + shape.aabb_local.max_));
+    n_dirs_ = 0;
+    const Vector3 z = X_MK.linear().col(2);
+    add_direction(z);
+    add_direction(-z);
+    Result best;
+    best.distance = cutoff;
+    best.outcome = Outcome::kBounded;
+    const fcl::Vector3d* v = mesh.vertices;
+    const fcl::Triangle* t = mesh.tri_indices;
+    auto leaf = [&](int tri) -> bool {
+      const fcl::Triangle& f = t[tri];
+      double d = 0.0;
+      Vector3 p_K;
+      Vector3 p_M;
+      const bool separated =
+          solver.shapeTriangleDistance(shape, X_MK, v[f[0]], v[f[1]], v[f[2]], &d, &p_K, &p_M);
+      ++leaf_tests_;
+      if (!separated || !(d > 0.0)) {
+        best.outcome = std::isfinite(d) ? Outcome::kOverlap : Outcome::kError;
+        return false;
+      }
+      if (d < best.distance) {
+        best.outcome = Outcome::kExact;
+        best.distance = d;
+        best.p_K = p_K;
+        best.p_M = p_M;
+        best.triangle = tri;
+        const Vector3 n = p_M - p_K;
+        const double len = n.norm();
+        if (len > 0.0) set_best_direction(n / len);
+      }
+      return true;
+    };
+    if (hint >= 0 && hint < mesh.num_tris) {
+      if (triangle_bound(v, t[hint]) < best.distance && !leaf(hint)) return best;
+    }
+    stack_.clear();
+    const fcl::BVNode<BV>& root = mesh.getBV(0);
+    const double lb_root = node_bound(root.bv);
+    if (lb_root < best.distance) stack_.push_back({0, lb_root});
+    while (!stack_.empty()) {
+      const Entry e = stack_.back();
+      stack_.pop_back();
+      if (e.bound >= best.distance) continue;
+      const fcl::BVNode<BV>& node = mesh.getBV(e.node);
+      if (node.isLeaf()) {
+        const int tri = node.primitiveId();
+        if (tri == hint) continue;
+        if (triangle_bound(v, t[tri]) >= best.distance) continue;
+        if (!leaf(tri)) return best;
+        continue;
+      }
+      const int c0 = node.leftChild();
+      const int c1 = node.rightChild();
+      const double b0 = node_bound(mesh.getBV(c0).bv);
+      const double b1 = node_bound(mesh.getBV(c1).bv);
+      // The nearer child is popped first, so the best distance drops early.
+      if (b0 <= b1) {
+        if (b1 < best.distance) stack_.push_back({c1, b1});
+        if (b0 < best.distance) stack_.push_back({c0, b0});
+      } else {
+        if (b0 < best.distance) stack_.push_back({c0, b0});
+        if (b1 < best.distance) stack_.push_back({c1, b1});
+      }
+    }
+    return best;
+  }
+
+  /// Triangles handed to GJK since construction (statistics for the benchmark).
+  [[nodiscard]] long leaf_tests() const { return leaf_tests_; }
+
+ private:
+  struct Entry {
+    int node;
+    double bound;
+  };
+
+  /// max over K of n·k (n unit, in M).
+  double support(const Vector3& n) const {
+    const Vector3 n_K = X_MK_.linear().transpose() * n;
+    const Vector3 k = fcl::detail::getSupport<double>(shape_, n_K);
+    return n.dot(X_MK_.translation()) + n_K.dot(k);
+  }
+
+  void add_direction(const Vector3& n) {
+    dirs_[n_dirs_] = n;
+    h_[n_dirs_] = support(n);
+    ++n_dirs_;
+  }
+
+  void set_best_direction(const Vector3& n) {
+    dirs_[kFixed] = n;
+    h_[kFixed] = support(n);
+    n_dirs_ = kFixed + 1;
+  }
+
+  /// Lower bound on the distance from K to the oriented box (centre c, axes R, half extents e).
+  double box_bound(const Vector3& c, const Matrix3& R, const Vector3& e) const {
+    double lb = -kInf;
+    for (int k = 0; k < n_dirs_; ++k) {
+      const double m = dirs_[k].dot(c) - (R.transpose() * dirs_[k]).cwiseAbs().dot(e);
+      lb = std::max(lb, m - h_[k]);
+    }
+    Vector3 u = c - c_K_;
+    const double len = u.norm();
+    if (len > 0.0) {
+      u /= len;
+      lb = std::max(lb, u.dot(c) - (R.transpose() * u).cwiseAbs().dot(e) - support(u));
+    }
+    return lb;
+  }
+
+  double node_bound(const fcl::OBBRSSd& bv) const {
+    return box_bound(bv.obb.To, bv.obb.axis, bv.obb.extent);
+  }
+  double node_bound(const fcl::kIOSd& bv) const {
+    return box_bound(bv.obb.To, bv.obb.axis, bv.obb.extent);
+  }
+  double node_bound(const fcl::RSSd& bv) const {
+    // The box around the rectangle swept by the sphere.
+    const Vector3 e(0.5 * bv.l[0] + bv.r, 0.5 * bv.l[1] + bv.r, bv.r);
+    return box_bound(bv.center(), bv.axis, e);
+  }
+
+  double triangle_bound(const fcl::Vector3d* v, const fcl::Triangle& f) const {
+    const Vector3& a = v[f[0]];
+    const Vector3& b = v[f[1]];
+    const Vector3& c = v[f[2]];
+    double lb = -kInf;
+    for (int k = 0; k < n_dirs_; ++k) {
+      const Vector3& n = dirs_[k];
+      lb = std::max(lb, std::min({n.dot(a), n.dot(b), n.dot(c)}) - h_[k]);
+    }
+    Vector3 u = (a + b + c) / 3.0 - c_K_;
+    const double len = u.norm();
+    if (len > 0.0) {
+      u /= len;
+      lb = std::max(lb, std::min({u.dot(a), u.dot(b), u.dot(c)}) - support(u));
+    }
+    return lb;
+  }
+
+  static constexpr int kFixed = 2;  // the axis directions; then the best pair's normal
+  const fcl::ShapeBased* shape_ = nullptr;
+  fcl::Transform3d X_MK_ = fcl::Transform3d::Identity();
+  Vector3 c_K_ = Vector3::Zero();
+  std::array<Vector3, kFixed + 1> dirs_{};
+  std::array<double, kFixed + 1> h_{};
+  int n_dirs_ = 0;
+  std::vector<Entry> stack_;
+  long leaf_tests_ = 0;
+};
+
+/// The GJK solver of the mesh–primitive fast path (FCL's libccd one, as fcl::distance uses).
+using FastSolver = fcl::detail::GJKSolver_libccd<double>;
+
+template <typename BV>
+bool run_fast(ShapeMeshDistance& smd, const fcl::BVHModel<BV>& mesh, const fcl::ShapeBased& K,
+              const fcl::Transform3d& X_MK, double cutoff, int hint, const FastSolver& solver,
+              ShapeMeshDistance::Result& out) {
+  switch (K.getNodeType()) {
+    case fcl::GEOM_BOX:
+      out = smd.run(mesh, static_cast<const fcl::Boxd&>(K), X_MK, cutoff, hint, solver);
+      return true;
+    case fcl::GEOM_CYLINDER:
+      out = smd.run(mesh, static_cast<const fcl::Cylinderd&>(K), X_MK, cutoff, hint, solver);
+      return true;
+    case fcl::GEOM_CONE:
+      out = smd.run(mesh, static_cast<const fcl::Coned&>(K), X_MK, cutoff, hint, solver);
+      return true;
+    case fcl::GEOM_CAPSULE:
+      out = smd.run(mesh, static_cast<const fcl::Capsuled&>(K), X_MK, cutoff, hint, solver);
+      return true;
+    case fcl::GEOM_CONVEX:
+      out = smd.run(mesh, static_cast<const fcl::Convexd&>(K), X_MK, cutoff, hint, solver);
+      return true;
+    default:
+      return false;
+  }
+}
+
+/// The fast path for a triangle mesh M against a primitive K (both posed in Base); false when
+/// the pair is not one it handles (then FCL's own traversal runs).
+bool shape_mesh_distance(ShapeMeshDistance& smd, const CollisionPiece& M, const Isometry3& X_BM,
+                         const CollisionPiece& K, const Isometry3& X_BK, double cutoff, int hint,
+                         const FastSolver& solver, ShapeMeshDistance::Result& out) {
+  const auto& k = static_cast<const fcl::ShapeBased&>(*K.geometry);
+  const fcl::Transform3d X_MK = X_BM.inverse(Eigen::Isometry) * X_BK;
+  switch (M.geometry->getNodeType()) {
+    case fcl::BV_OBBRSS:
+      return run_fast(smd, static_cast<const fcl::BVHModel<fcl::OBBRSSd>&>(*M.geometry), k, X_MK,
+                      cutoff, hint, solver, out);
+    case fcl::BV_RSS:
+      return run_fast(smd, static_cast<const fcl::BVHModel<fcl::RSSd>&>(*M.geometry), k, X_MK,
+                      cutoff, hint, solver, out);
+    case fcl::BV_kIOS:
+      return run_fast(smd, static_cast<const fcl::BVHModel<fcl::kIOSd>&>(*M.geometry), k, X_MK,
+                      cutoff, hint, solver, out);
+    default:
+      return false;
+  }
+}
+
+/// Per-query scratch of piece_distance.
+struct FastPath {
+  ShapeMeshDistance smd;
+  FastSolver solver;
+  bool enabled = true;
+  FastPath() {
+    solver.distance_tolerance = kGjkTolerance;
+    solver.collision_tolerance = kGjkTolerance;
+  }
+};
+
 /// Distance of two pieces. With a finite `cutoff` (m, > 0) FCL starts from it as its best
 /// distance so far and prunes every subtree that cannot come closer: the answer is exact when
 /// below the cutoff, else `bounded` is set and the distance is only known to be ≥ cutoff.
+/// `fast` (may be null) runs mesh–primitive pairs through ShapeMeshDistance, `hint` (in/out)
+/// is the triangle that pair's last exact answer came from.
 PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const CollisionPiece& B,
-                           const Isometry3& X_BB, double cutoff, bool& bounded) {
+                           const Isometry3& X_BB, double cutoff, bool& bounded, FastPath* fast,
+                           int* hint) {
   bounded = false;
   PieceResult r;
   // FCL has BVH–shape distance but not shape–BVH: put the mesh first and swap back.
@@ -49,6 +306,30 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
   const CollisionPiece& Q = swap ? A : B;
   const Isometry3& X_P = swap ? X_BB : X_BA;
   const Isometry3& X_Q = swap ? X_BA : X_BB;
+  ShapeMeshDistance::Result f;
+  // cutoff 0 asks for overlaps only: FCL's traversal below measures them.
+  if (fast != nullptr && fast->enabled && P.is_bvh && !Q.is_bvh && cutoff > 0.0 &&
+      shape_mesh_distance(fast->smd, P, X_P, Q, X_Q, cutoff, hint != nullptr ? *hint : -1,
+                          fast->solver, f)) {
+    if (f.outcome == ShapeMeshDistance::Outcome::kBounded) {
+      bounded = true;
+      r.distance = cutoff;
+      return r;
+    }
+    if (f.outcome == ShapeMeshDistance::Outcome::kExact) {
+      if (hint != nullptr) *hint = f.triangle;
+      const Vector3 p_p = X_P * f.p_M;
+      const Vector3 p_q = X_P * f.p_K;
+      const Vector3 v = p_q - p_p;
+      const Vector3 n = v.norm() > 0.0 ? Vector3(v.normalized()) : Vector3(Vector3::Zero());
+      r.distance = f.distance;
+      r.p_a = swap ? p_q : p_p;
+      r.p_b = swap ? p_p : p_q;
+      r.n_ab = swap ? Vector3(-n) : n;
+      return r;
+    }
+    // Touching or overlapping: FCL's traversal and collide() below measure the depth.
+  }
   fcl::DistanceRequestd request(true, true, 0.0, 0.0, kGjkTolerance, kGjkSolver);
   fcl::DistanceResultd result;
   const bool use_cutoff = cutoff > 0.0 && cutoff < kInf;
@@ -127,6 +408,12 @@ struct CollisionQuery::State {
   std::vector<Vector3> aabb_c;  // per piece: world AABB centre
   std::vector<Vector3> aabb_h;  // per piece: world AABB half extents
   std::vector<unsigned> stamp;  // per body: configuration stamp of its pieces' poses
+  FastPath fast;
+  /// Per shape pair (ia · pieces + ib): the triangle of the last exact mesh–primitive answer,
+  /// tried first next time (consecutive queries are near each other).
+  std::vector<int> hint;
+  /// query(): pair order and lower bounds, reused.
+  std::vector<std::tuple<double, int, double>> order;  // (gap − required, pair, gap)
   unsigned current = 1;
   JointVector q = JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
 
@@ -151,6 +438,21 @@ struct CollisionQuery::State {
     }
   }
 
+  /// Lower bound on the distance of body pair `pair` at the current q: the smallest gap of
+  /// the world bounding boxes of its shape pairs (m).
+  double pair_gap(int pair) {
+    const CollisionPairInfo& pi = scene->pair_info[pair];
+    update_body(pi.a);
+    update_body(pi.b);
+    double gap = kInf;
+    for (int ia : scene->bodies[pi.a].pieces) {
+      for (int ib : scene->bodies[pi.b].pieces) {
+        gap = std::min(gap, aabb_gap(aabb_c[ia], aabb_h[ia], aabb_c[ib], aabb_h[ib]));
+      }
+    }
+    return gap;
+  }
+
   /// Distance of body pair `pair` at the current q, reduced over shape pairs. Shape pairs whose
   /// bounding boxes are at least `cutoff` apart are skipped; the returned distance is then a
   /// lower bound ≥ cutoff (exact whenever it is below cutoff). `evaluations` counts FCL calls.
@@ -164,15 +466,18 @@ struct CollisionQuery::State {
     for (int ia : scene->bodies[pi.a].pieces) {
       for (int ib : scene->bodies[pi.b].pieces) {
         const double gap = aabb_gap(aabb_c[ia], aabb_h[ia], aabb_c[ib], aabb_h[ib]);
-        if (gap >= std::min(cutoff, best.distance)) {
+        // gap 0 (boxes overlap) is always measured: a cutoff of 0 asks for overlaps.
+        if (gap > 0.0 && gap >= std::min(cutoff, best.distance)) {
           bound = std::min(bound, gap);
           continue;
         }
         ++evaluations;
         const double piece_cutoff = std::min(cutoff, best.distance);
         bool bounded = false;
+        const std::size_t slot = static_cast<std::size_t>(ia) * scene->pieces.size() +
+                                 static_cast<std::size_t>(ib);
         PieceResult r = piece_distance(scene->pieces[ia], X_B[ia], scene->pieces[ib], X_B[ib],
-                                       piece_cutoff, bounded);
+                                       piece_cutoff, bounded, &fast, &hint[slot]);
         if (bounded) {
           bound = std::min(bound, r.distance);
           continue;
@@ -188,9 +493,10 @@ struct CollisionQuery::State {
         if (r.distance < best.distance) best = r;
       }
     }
-    if (best.distance > bound) {
-      best.distance = bound;  // only a lower bound is known
+    if (best.distance > bound || !std::isfinite(best.distance)) {
+      best.distance = std::min(best.distance, bound);  // only a lower bound is known
       best.n_ab.setZero();
+      best.bound_only = true;
     }
     return best;
   }
@@ -233,6 +539,8 @@ CollisionQuery::CollisionQuery(std::shared_ptr<const CollisionScene> scene)
   s.aabb_c.assign(n, Vector3::Zero());
   s.aabb_h.assign(n, Vector3::Zero());
   s.stamp.assign(s.scene->bodies.size(), 0U);
+  s.hint.assign(n * n, -1);
+  s.order.reserve(s.scene->pair_info.size());
   // Static pieces: posed once.
   for (std::size_t i = 0; i < n; ++i) {
     const CollisionPiece& p = s.scene->pieces[i];
@@ -278,7 +586,17 @@ CellClearance CollisionQuery::query(const JointVector& q) {
   c.min_margin = kInf;
   int best_pair = -1;
   PieceResult best;
+  // Closest pairs first (by their bounding-box gap less the margin), so that the smallest
+  // margin is known early and prunes the rest; the result does not depend on the order.
+  s.order.clear();
   for (int p = 0; p < static_cast<int>(s.scene->pair_info.size()); ++p) {
+    const double gap = s.pair_gap(p);
+    s.order.emplace_back(gap - s.scene->pair_info[p].required, p, gap);
+  }
+  std::sort(s.order.begin(), s.order.end());
+  for (const auto& [gap_margin, p, gap] : s.order) {
+    // Provably farther than the smallest margin so far and not touching: skip.
+    if (gap_margin > c.min_margin && gap > 0.0) continue;
     const double required = s.scene->pair_info[p].required;
     // Overlaps must always be measured (collision flag, depth): never cut below 0.
     const double cutoff = std::max(c.min_margin + required, 0.0);
@@ -292,14 +610,48 @@ CellClearance CollisionQuery::query(const JointVector& q) {
       c.collision = true;
       c.penetration_depth = std::max(c.penetration_depth, r.depth);
     }
-    if (r.distance - required < c.min_margin) {
-      c.min_margin = r.distance - required;
+    const double m = r.distance - required;
+    if (!r.bound_only && (m < c.min_margin || (m == c.min_margin && p < best_pair))) {
+      c.min_margin = m;
       best_pair = p;
       best = r;
     }
   }
   if (best_pair >= 0) c.worst = s.witness(best_pair, best);
   return c;
+}
+
+PairDistance CollisionQuery::pair_distance(const JointVector& q, int pair, double cutoff) {
+  State& s = *state_;
+  if (pair < 0 || pair >= static_cast<int>(s.scene->pair_info.size())) {
+    throw std::out_of_range("pair_distance: expected a pair index in [0, " +
+                            std::to_string(s.scene->pair_info.size()) + "), got " +
+                            std::to_string(pair));
+  }
+  if (!(cutoff >= 0.0)) {
+    throw std::invalid_argument("pair_distance: expected a cutoff >= 0 m, got " +
+                                std::to_string(cutoff));
+  }
+  s.set_q(q);
+  PairDistance out;
+  int evaluations = 0;
+  bool error = false;
+  const PieceResult r = s.pair_distance(pair, cutoff, evaluations, error, out.message);
+  if (error) {
+    out.ok = false;
+    return out;
+  }
+  out.exact = !r.bound_only;
+  if (out.exact) {
+    out.witness = s.witness(pair, r);
+  } else {
+    const CollisionPairInfo& pi = s.scene->pair_info[pair];
+    out.witness.distance = r.distance;
+    out.witness.body_a = s.scene->bodies[pi.a].info.name;
+    out.witness.body_b = s.scene->bodies[pi.b].info.name;
+    out.witness.required = pi.required;
+  }
+  return out;
 }
 
 SegmentClearance CollisionQuery::check_segment(const JointVector& q0, const JointVector& q1,

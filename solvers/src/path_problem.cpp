@@ -100,7 +100,16 @@ PathProblem::PathProblem(const RobotModel& model, const std::vector<Isometry3>& 
     kinds_.push_back(Row::kRotCone);
   }
   if (o_.clearance != nullptr) kinds_.push_back(Row::kClearance);
-  m_ = n_ * rows_per_waypoint() + 6 * (n_ - 1);
+  if (!o_.step_rows.empty() && o_.step_rows.size() != static_cast<std::size_t>(6 * (n_ - 1))) {
+    misuse(std::to_string(6 * (n_ - 1)) + " step-row flags (or none)",
+           std::to_string(o_.step_rows.size()));
+  }
+  for (int i = 0; i < 6 * (n_ - 1); ++i) {
+    if (o_.step_rows.empty() || o_.step_rows[static_cast<std::size_t>(i)] != 0) {
+      step_rows_.push_back(i);
+    }
+  }
+  m_ = n_ * rows_per_waypoint() + static_cast<int>(step_rows_.size());
 
   for (int k = 0; k < n_; ++k) {
     const Isometry3& X = targets[static_cast<std::size_t>(k)];
@@ -216,11 +225,11 @@ Bounds PathProblem::constraint_bounds() const {
     }
   }
   const int base = n_ * r;
-  for (int k = 0; k + 1 < n_; ++k) {
-    for (int j = 0; j < 6; ++j) {
-      b.lower[base + 6 * k + j] = -step_max_[static_cast<std::size_t>(k)][j];
-      b.upper[base + 6 * k + j] = step_max_[static_cast<std::size_t>(k)][j];
-    }
+  for (std::size_t s = 0; s < step_rows_.size(); ++s) {
+    const int i = step_rows_[s];
+    const double v = step_max_[static_cast<std::size_t>(i / 6)][i % 6];
+    b.lower[base + static_cast<int>(s)] = -v;
+    b.upper[base + static_cast<int>(s)] = v;
   }
   return b;
 }
@@ -234,7 +243,7 @@ Eigen::VectorXd PathProblem::starting_point() const {
 SparsityPattern PathProblem::jacobian_sparsity() const {
   SparsityPattern s;
   const int r = rows_per_waypoint();
-  s.rows.reserve(static_cast<std::size_t>(6 * n_ * r + 12 * (n_ - 1)));
+  s.rows.reserve(6 * static_cast<std::size_t>(n_ * r) + 2 * step_rows_.size());
   s.cols.reserve(s.rows.capacity());
   for (int k = 0; k < n_; ++k) {
     for (int i = 0; i < r; ++i) {
@@ -242,11 +251,10 @@ SparsityPattern PathProblem::jacobian_sparsity() const {
     }
   }
   const int base = n_ * r;
-  for (int k = 0; k + 1 < n_; ++k) {
-    for (int j = 0; j < 6; ++j) {
-      s.add(base + 6 * k + j, 6 * k + j);
-      s.add(base + 6 * k + j, 6 * (k + 1) + j);
-    }
+  for (std::size_t t = 0; t < step_rows_.size(); ++t) {
+    const int i = step_rows_[t];  // 6 k + j: variables 6 k + j and 6 (k + 1) + j
+    s.add(base + static_cast<int>(t), i);
+    s.add(base + static_cast<int>(t), i + 6);
   }
   return s;
 }
@@ -433,8 +441,9 @@ bool PathProblem::constraints(ConstVectorRef x, bool new_x, VectorRef g) noexcep
     }
   }
   const int base = n_ * r;
-  for (int k = 0; k + 1 < n_; ++k) {
-    g.segment<6>(base + 6 * k) = x.segment<6>(6 * (k + 1)) - x.segment<6>(6 * k);
+  for (std::size_t t = 0; t < step_rows_.size(); ++t) {
+    const int i = step_rows_[t];
+    g[base + static_cast<int>(t)] = x[i + 6] - x[i];
   }
   return g.allFinite();
 }
@@ -489,11 +498,9 @@ bool PathProblem::jacobian_values(ConstVectorRef x, bool new_x, VectorRef values
       }
     }
   }
-  for (int k = 0; k + 1 < n_; ++k) {
-    for (int j = 0; j < 6; ++j) {
-      values[e++] = -1.0;
-      values[e++] = 1.0;
-    }
+  for (std::size_t t = 0; t < step_rows_.size(); ++t) {
+    values[e++] = -1.0;
+    values[e++] = 1.0;
   }
   return values.allFinite();
 }

@@ -158,13 +158,29 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
     out.margins = measure.margins(q_warm);
     return out;
   }
+  // Exact position, tilt and Z rotation: 6 equalities on the 6 joints of every waypoint, so each
+  // stage-1 solution is an isolated feasible point and the NLP cannot move it (Ipopt returns it
+  // after 0 iterations). Skip the back-end and only measure (the check below still runs).
+  const bool isolated = po.position_tolerance == 0.0 && po.tilt_tolerance == 0.0 &&
+                        po.free_z_range == 0.0;
   const bool exact = o.hessian != HessianMode::kLimitedMemory;
-  PathProblem problem(model, targets, q_warm, dt, po, exact);
-  stats.variables = problem.num_variables();
-  stats.constraints = problem.num_constraints();
-  stats.jacobian_nonzeros =
-      6 * static_cast<int>(n) * problem.rows_per_waypoint() + 12 * (static_cast<int>(n) - 1);
-  stats.hessian_nonzeros = exact ? 33 * static_cast<int>(n) - 18 : 0;
+  const std::size_t steps = 6 * (n - 1);
+  if (isolated) {
+    PathProblem measure(model, targets, q_warm, dt, po, false);
+    stats.variables = measure.num_variables();
+    stats.constraints = measure.num_constraints();
+    stats.jacobian_nonzeros = 6 * static_cast<int>(n) * measure.rows_per_waypoint() +
+                              2 * measure.step_rows();
+    stats.hessian_nonzeros = exact ? 33 * static_cast<int>(n) - 18 : 0;
+    stats.step_rows = measure.step_rows();
+    stats.objective = 0.0;
+    stats.constraint_violation = 0.0;
+    stats.solver_status = "not needed";
+    stats.solver_message = "exact position, tilt and Z rotation: the stage-1 joints are the "
+                           "only solution near them";
+    out.q = q_warm;
+    out.margins = measure.margins(out.q);
+  }
 
   SolverOptions so;
   so.tolerance = o.tolerance;
@@ -185,25 +201,78 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
     so.number_options["bound_relax_factor"] = 0.0;
     so.number_options["acceptable_tol"] = 1e-6;
     so.string_options["mu_strategy"] = "adaptive";
+    // The adaptive oracle may raise the barrier from mu_init to 1e-3 on a path without step
+    // rows, which costs 60 instead of 18 iterations on the helix benchmark at N = 2400 (with
+    // inertia corrections); the warm start never needs a large barrier.
+    so.number_options["mu_max"] = 1e-5;
     // MUMPS: approximate minimum degree keeps the banded KKT system's fronts small (2.8x
     // faster than the default ordering at N = 1000); a 100 % workspace margin instead of 1000 %
     // saves clearing memory that is never used (MUMPS grows it itself when short).
     so.int_options["mumps_pivot_order"] = 0;
     so.int_options["mumps_mem_percent"] = 100;
+    // One back-solve per KKT solve unless its residual asks for refinement (the default
+    // always refines once): 10 % of stage 2 at N = 2400.
+    so.int_options["min_refinement_steps"] = 0;
   }
-  const std::unique_ptr<NlpSolver> solver = make_solver(o.solver);
-  const SolveResult r = solver->solve(problem, so);
-  stats.iterations = r.iterations;
-  stats.objective = r.objective;
-  stats.constraint_violation = r.constraint_violation;
-  stats.solver_status = std::string(to_string(r.status));
-  stats.solver_message = r.message;
 
-  out.q.resize(n);
-  for (std::size_t k = 0; k < n; ++k) {
-    out.q[k] = r.x.segment<6>(6 * static_cast<Eigen::Index>(k));
+  // Step rows: leave out those the warm start is far from; add them back when the result
+  // comes near them (see PathSolveOptions::step_row_activation).
+  const JointVector v_max = po.max_velocity ? *po.max_velocity : model.limits().velocity;
+  const auto step_ratio = [&](const std::vector<JointVector>& q, std::size_t i) {
+    const std::size_t k = i / 6;
+    const auto j = static_cast<Eigen::Index>(i % 6);
+    return std::abs(q[k + 1][j] - q[k][j]) / (v_max[j] * dt[k] * po.speed_slack);
+  };
+  PathProblemOptions pr = po;
+  pr.step_rows.assign(steps, 1);
+  if (o.step_row_activation > 0.0) {
+    for (std::size_t i = 0; i < steps; ++i) {
+      pr.step_rows[i] = step_ratio(q_warm, i) >= o.step_row_activation ? 1 : 0;
+    }
   }
-  out.margins = problem.margins(out.q);
+  constexpr int kMaxRounds = 3;
+  SolveResult r;
+  for (int round = 1; !isolated && round <= kMaxRounds; ++round) {
+    PathProblem problem(model, targets, q_warm, dt, pr, exact);
+    stats.variables = problem.num_variables();
+    stats.constraints = problem.num_constraints();
+    stats.jacobian_nonzeros =
+        6 * static_cast<int>(n) * problem.rows_per_waypoint() + 2 * problem.step_rows();
+    stats.hessian_nonzeros = exact ? 33 * static_cast<int>(n) - 18 : 0;
+    stats.step_rows = problem.step_rows();
+    stats.nlp_rounds = round;
+
+    const std::unique_ptr<NlpSolver> solver = make_solver(o.solver);
+    r = solver->solve(problem, so);
+    stats.iterations += r.iterations;
+    stats.objective = r.objective;
+    stats.constraint_violation = r.constraint_violation;
+    stats.solver_status = std::string(to_string(r.status));
+    stats.solver_message = r.message;
+
+    out.q.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      out.q[k] = r.x.segment<6>(6 * static_cast<Eigen::Index>(k));
+    }
+    out.margins = problem.margins(out.q);
+    if (!succeeded(r.status) || problem.step_rows() == static_cast<int>(steps)) break;
+    // Left-out rows the result came near: hold them (in the last round, all rows) and solve
+    // again from the stage-1 joints, which meet every row.
+    bool near = false;
+    for (std::size_t i = 0; i < steps && !near; ++i) {
+      near = pr.step_rows[i] == 0 && step_ratio(out.q, i) >= o.step_row_activation;
+    }
+    if (!near) break;
+    for (std::size_t i = 0; i < steps; ++i) {
+      if (round + 1 == kMaxRounds || step_ratio(out.q, i) >= o.step_row_activation) {
+        pr.step_rows[i] = 1;
+      }
+    }
+  }
+  if (isolated) {
+    r.status = SolveStatus::kSolved;
+    r.message = stats.solver_message;
+  }
   std::string why;
   const int bad = first_violation(out.margins, po, o.check_slack, why);
   if (!succeeded(r.status)) {
@@ -263,6 +332,9 @@ PathSolveResult solve_path(const RobotModel& model, const std::vector<Isometry3>
   if (options.max_iterations < 1)
     misuse("max_iterations >= 1", std::to_string(options.max_iterations));
   if (!(options.check_slack > 0.0)) misuse("check_slack > 0", num(options.check_slack));
+  if (!(options.step_row_activation >= 0.0 && options.step_row_activation <= 1.0)) {
+    misuse("step_row_activation in [0, 1]", num(options.step_row_activation));
+  }
   if (!(options.singular_threshold >= 0.0)) {
     misuse("singular_threshold >= 0", num(options.singular_threshold));
   }

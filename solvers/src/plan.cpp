@@ -296,13 +296,6 @@ class Runner {
 
   // ------------------------------------------------------------------------------ joints
   std::string joint_stage(json& m) {
-    if (!robot_.ur_geometry().exact &&
-        robot_.ur_geometry().residual > RobotModel::kMaxPolishedResidual) {
-      throw StageFailure{PlanStatus::kBadInput,
-                         robot_.name() + " is not a UR geometry, so it has no analytic IK: " +
-                             robot_.ur_geometry().message,
-                         {}};
-    }
     std::vector<Isometry3> targets;
     targets.reserve(traj_.waypoints.size());
     for (const Waypoint& w : traj_.waypoints) targets.push_back(w.X_BT());

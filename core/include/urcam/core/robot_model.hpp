@@ -97,9 +97,26 @@ class RobotModel {
   /// solutions are returned as they are. When it is one only approximately (residual up to
   /// kMaxPolishedResidual, e.g. a calibrated URDF or rounded origins) the analytic solutions of the
   /// fitted geometry seed a Gauss-Newton polish on the chain itself, and only solutions that reach
-  /// the pose to 1e-12 are returned. Otherwise status kUnreachable, reason "not a UR geometry".
-  /// O(1), no allocation.
+  /// the pose to 1e-12 are returned. Otherwise (not a UR geometry: residual above
+  /// kMaxPolishedResidual) the solutions come from `inverse_numeric`. O(1), no allocation.
   [[nodiscard]] IkSolutions inverse(const Isometry3& X_BT, const IkOptions& options = {}) const;
+
+  /// IK by the numeric solver (`numeric_ik_all` with default `NumericIkOptions`, converged to
+  /// 1e-12 m / rad inside the joint limits), whatever the geometry: what `inverse` uses for
+  /// chains that are not UR geometries. Seeds: the hint of `options` when given, then the
+  /// closed-form solutions of the fitted UR geometry (near the real branches of a UR-like chain,
+  /// e.g. a calibration beyond kMaxPolishedResidual), then 32 random configurations. Returns
+  /// the distinct solutions found (up to IkSolutions::kMaxSolutions, each joint wrapped into
+  /// (-pi, pi], singularity flags kIkRegular), so stage 1 sees several branches; a numeric search
+  /// may miss a branch the closed form would give. kUnreachable with the reason when no seed
+  /// converges, kInvalidPose for NaN/Inf or a non-rotation. Deterministic. Cost: up to 41
+  /// Levenberg-Marquardt attempts of <= 40 iterations (~0.3 ms for a UR5 pose). No allocation.
+  [[nodiscard]] IkSolutions inverse_numeric(const Isometry3& X_BT,
+                                            const IkOptions& options = {}) const;
+
+  /// True when `inverse` uses the analytic UR solution (exact or polished), false when it falls
+  /// back to the numeric IK.
+  [[nodiscard]] bool has_analytic_ik() const { return analytic_; }
 
   /// IK for a TCP pose X_BC (TCP C in Base) with the TCP mounted at X_TC on the chain tip T
   /// (the flange): solves for X_BT = X_BC * X_TC^-1. Same results and cost as `inverse`.
@@ -111,8 +128,10 @@ class RobotModel {
  private:
   RobotDescription d_;
   UrGeometryFit fit_;
-  Isometry3 X_0B_;  // inverse of fit_.X_B0, cached for the IK hot path
-  Isometry3 X_T6_;  // inverse of fit_.X_6T
+  Isometry3 X_0B_;          // inverse of fit_.X_B0, cached for the IK hot path
+  Isometry3 X_T6_;          // inverse of fit_.X_6T
+  bool analytic_ = false;   // inverse() uses the closed form (exact or polished)
+  bool fit_seeds_ = false;  // the fitted geometry can seed the numeric IK
 };
 
 }  // namespace urcam

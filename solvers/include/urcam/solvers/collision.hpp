@@ -11,6 +11,7 @@
 /// Frames: B = robot Base (as `RobotModel`), T = flange (chain tip, tool0), C = TCP, P = part.
 /// Units: metres, radians.
 
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -204,6 +205,18 @@ struct SegmentClearance {
   int evaluations = 0;  ///< pair distance evaluations spent
 };
 
+/// One pair's distance under a cutoff (see CollisionQuery::pair_distance).
+struct PairDistance {
+  /// False when the pair could not be evaluated (FCL has no algorithm for it); see `message`.
+  bool ok = true;
+  std::string message;
+  /// True: `witness` is exact (distance below the cutoff, or overlapping), with witness points
+  /// and gradient. False: the pair was pruned: `witness.distance` is a lower bound ≥ the cutoff
+  /// (the true distance is at least that), the points and gradient are zero.
+  bool exact = false;
+  ClearanceWitness witness;
+};
+
 /// Per-thread query state over one scene. Not thread-safe; cheap to create (copies FCL object
 /// handles, not geometry). `evaluate`/`min_margin` implement urcam::ClearanceEvaluator.
 class CollisionQuery final : public ClearanceEvaluator {
@@ -226,6 +239,14 @@ class CollisionQuery final : public ClearanceEvaluator {
 
   /// Everything about configuration q: min margin, worst pair, collision, penetration depth.
   [[nodiscard]] CellClearance query(const JointVector& q);
+
+  /// Distance of checked pair `pair` (index into `scene().pairs()`) at q. Below `cutoff` (m,
+  /// ≥ 0; default +infinity) the distance is exact; otherwise the pair is pruned as soon as a
+  /// bound proves it is at least `cutoff` away (bounding boxes, then the mesh traversal), and
+  /// that bound is returned with `exact = false`. This is the culling `evaluate` applies with
+  /// cutoff = activation. Throws std::out_of_range for a bad pair index.
+  [[nodiscard]] PairDistance pair_distance(const JointVector& q, int pair,
+                                           double cutoff = std::numeric_limits<double>::infinity());
 
   /// Checks the joint-linear segment q0 → q1 (both ends included).
   [[nodiscard]] SegmentClearance check_segment(const JointVector& q0, const JointVector& q1,

@@ -93,6 +93,11 @@ struct PathProblemOptions {
   /// Distance (m, > 0) under which a pair is part of the active set. Must exceed every pair's
   /// `required` margin. Default 0.05 m.
   double clearance_activation = 0.05;
+  /// Which joint-step rows |q_{k+1,j} - q_{k,j}| <= v_max_j dt_k slack the NLP holds: 6 (N - 1)
+  /// flags, step k joint j at 6 k + j, non-zero = held. Empty (default): all of them.
+  /// `solve_path` leaves out the rows its warm start is far from (see
+  /// PathSolveOptions::step_row_activation) and checks every step of the result.
+  std::vector<std::uint8_t> step_rows;
 };
 
 /// Per-waypoint measurements of a joint path against its targets (independent of the solver).
@@ -116,7 +121,8 @@ struct WaypointMargins {
 ///
 /// Variables x = [q_0; ...; q_{N-1}]. Constraint rows: for every waypoint the pose rows (3 or 1
 /// position, 2 or 1 tilt, 1 or 0 rotation, 1 clearance if any), waypoint after waypoint, then
-/// 6 step rows per step. Jacobian: 6 entries per pose row, 2 per step row. Hessian (lower
+/// the held step rows (6 per step unless `PathProblemOptions::step_rows` leaves some out), in
+/// the order 6 k + j. Jacobian: 6 entries per pose row, 2 per step row. Hessian (lower
 /// triangle): the 21 entries of each 6x6 diagonal block plus the joint-diagonal entries of the
 /// blocks (k+1, k) and (k+2, k): banded, nnz = 33 N - 18.
 class PathProblem final : public NonlinearProgram {
@@ -145,6 +151,9 @@ class PathProblem final : public NonlinearProgram {
 
   /// Number of pose rows per waypoint (position, tilt, rotation, clearance).
   [[nodiscard]] int rows_per_waypoint() const { return static_cast<int>(kinds_.size()); }
+
+  /// Number of joint-step rows held (6 (N - 1) unless `step_rows` leaves some out).
+  [[nodiscard]] int step_rows() const { return static_cast<int>(step_rows_.size()); }
 
   /// Measures the path q (N configurations) against the targets. Allocates the result; not a
   /// callback. Uses the clearance evaluator when set.
@@ -185,6 +194,7 @@ class PathProblem final : public NonlinearProgram {
   std::vector<Vector3> p_hat_, x_hat_, y_hat_, z_hat_;
   std::vector<JointVector> q0_;
   std::vector<JointVector> step_max_;
+  std::vector<int> step_rows_;  // held step rows, 6 k + j, increasing
   Vector3 t_FT_, z_FT_, x_FT_;
   Vector3 w_L5_;                              // wrist point in link frame 5
   Vector3 n_L1_;                              // shoulder-plane normal in link frame 1
@@ -249,6 +259,13 @@ struct PathSolveOptions {
   /// |sin q5|, |sin q3| or the shoulder distance (m) below this makes the result kSingular.
   /// Default 1e-3; 0 disables the check.
   double singular_threshold = 1e-3;
+  /// Joint-step rows of the NLP (|dq_j| <= v_max_j dt slack) whose stage-1 step is below this
+  /// fraction of its limit are left out of the NLP ([0, 1]; 0 holds every row). They are
+  /// checked on the result: if the NLP moved a left-out step past the fraction, the rows of every
+  /// step above it are added and the NLP is solved again from the stage-1 joints (at most 3
+  /// rounds, the last one with all rows). Default 0.5: a path far from the speed limits (the
+  /// usual case) gets an NLP with 40-50 % fewer rows and slacks, which is 1.5-2x faster.
+  double step_row_activation = 0.5;
   /// On failure, return the feasible prefix (waypoints before `failed_index`, solved) in `q`
   /// with `partial` set. Default false: nothing is returned on failure.
   bool allow_partial = false;
@@ -261,7 +278,13 @@ struct PathSolveStatistics {
   double stage1_seconds = 0.0;
   double stage2_seconds = 0.0;
   double total_seconds = 0.0;
-  int iterations = 0;  ///< back-end iterations (NLopt: evaluations)
+  int iterations = 0;  ///< back-end iterations, summed over NLP rounds (NLopt: evaluations)
+  /// NLP solves: 0 when stage 2 was not needed (stage 1 only, or nothing to optimise: exact
+  /// position, tilt and Z rotation leave each waypoint isolated), 1 normally, more when
+  /// left-out step rows had to be added (see PathSolveOptions::step_row_activation).
+  int nlp_rounds = 0;
+  /// Joint-step rows held by the last NLP (of 6 (N - 1)).
+  int step_rows = 0;
   double objective = std::numeric_limits<double>::quiet_NaN();
   double constraint_violation = std::numeric_limits<double>::quiet_NaN();
   double stage1_cost = 0.0;
