@@ -324,6 +324,8 @@ TEST(BranchChoice, MisuseThrowsWithExpectedAndGot) {
 }
 
 /// The same DP without any pruning, O(N C^2): every pair is tested. Returns the minimum cost.
+/// The optimum by the plain O(N C^2) programme over every candidate; with `o.clearance` every
+/// candidate is queried first and the colliding ones dropped (+infinity when no path is left).
 double brute_force_cost(const std::vector<Isometry3>& X, const BranchChoiceOptions& o) {
   const std::vector<double> angles = urcam::free_z_angles(o);
   auto rung = [&](const Isometry3& T, std::vector<double>& zcost) {
@@ -334,8 +336,13 @@ double brute_force_cost(const std::vector<Isometry3>& X, const BranchChoiceOptio
       R.rotate(Eigen::AngleAxisd(a, Vector3::UnitZ()));
       const urcam::IkSolutions ik = ur5().inverse_tcp(R, o.X_FT);
       for (int i = 0; i < ik.count; ++i) {
+        const std::size_t first = q.size();
         const int added = urcam::expand_into_limits(ik.q[static_cast<std::size_t>(i)],
                                                     ur5().limits().position, q);
+        if (o.clearance != nullptr && added > 0 && o.clearance->min_margin(q[first], nullptr) < 0.0) {
+          q.resize(first);
+          continue;
+        }
         zcost.insert(zcost.end(), static_cast<std::size_t>(added), o.free_z_weight * a * a);
       }
     }
@@ -360,7 +367,99 @@ double brute_force_cost(const std::vector<Isometry3>& X, const BranchChoiceOptio
     prev = cur;
     cost = next;
   }
-  return *std::min_element(cost.begin(), cost.end());
+  return cost.empty() ? std::numeric_limits<double>::infinity()
+                      : *std::min_element(cost.begin(), cost.end());
+}
+
+/// A stand-in for a collision checker: where the flange is beyond x0 (Base x, m), the wrist
+/// branch with sin q5 of the sign `sign` "collides" (margin -0.01 m), or with `all` every
+/// candidate does. Counts its queries.
+class FakeClearance final : public urcam::ClearanceEvaluator {
+ public:
+  FakeClearance(double x0, bool all, double sign = -1.0) : x0_(x0), all_(all), sign_(sign) {}
+  bool evaluate(const JointVector&, double, std::vector<urcam::ClearanceWitness>&) override {
+    return true;
+  }
+  double min_margin(const JointVector& q, urcam::ClearanceWitness* worst) override {
+    ++queries;
+    const bool beyond = ur5().forward(q).translation().x() > x0_;
+    const double m = beyond && (all_ || sign_ * std::sin(q[4]) > 0.0) ? -0.01 : 0.1;
+    if (worst != nullptr) {
+      worst->distance = m;
+      worst->body_a = "wrist_2_link";
+      worst->body_b = "fake";
+    }
+    return m;
+  }
+  long queries = 0;
+
+ private:
+  double x0_;
+  bool all_;
+  double sign_;
+};
+
+TEST(BranchChoice, LazyClearanceFindsTheOptimumOverClearCandidates) {
+  // The sinusoid path: its cheapest path keeps one wrist branch throughout; beyond x0 that
+  // branch "collides", so the optimum switches to the other branch for the whole path (a branch
+  // cannot change mid-path within the speed limits) or wherever it may.
+  const std::vector<Isometry3> X = fk_path(sinusoid_joints(60));
+  BranchChoiceOptions o;
+  const BranchChoiceResult free = urcam::choose_branches(ur5(), X, o);
+  ASSERT_TRUE(free.ok()) << free.message;
+  double x_mid = 0.0;
+  for (const Isometry3& T : X) x_mid += T.translation().x() / static_cast<double>(X.size());
+  {
+    // Beyond the mean x, reject the wrist branch the free optimum uses.
+    FakeClearance fake(x_mid, false, std::sin(free.q[0][4]) > 0.0 ? 1.0 : -1.0);
+    o.clearance = &fake;
+    const BranchChoiceResult r = urcam::choose_branches(ur5(), X, o);
+    ASSERT_TRUE(r.ok()) << r.message;
+    const long lazy_queries = fake.queries;
+    fake.queries = 0;
+    const double truth = brute_force_cost(X, o);
+    const long eager_queries = fake.queries;
+    EXPECT_NEAR(r.cost, truth, 1e-12 * (1.0 + truth));
+    EXPECT_GT(r.cost, free.cost);  // the constraint did bind
+    for (const JointVector& q : r.q) EXPECT_GE(fake.min_margin(q, nullptr), 0.0);
+    // About one query per waypoint and pass, far fewer than one per candidate.
+    EXPECT_LE(lazy_queries, 3 * static_cast<long>(X.size()));
+    EXPECT_LT(2 * lazy_queries, eager_queries);
+    std::printf("lazy clearance: %ld queries, every candidate: %ld\n", lazy_queries,
+                eager_queries);
+  }
+}
+
+TEST(BranchChoice, LazyClearanceReportsTheFirstWaypointWithNoClearCandidate) {
+  const std::vector<Isometry3> X = fk_path(sinusoid_joints(60));
+  double x_max = -1e9;
+  std::size_t k_max = 0;
+  for (std::size_t k = 0; k < X.size(); ++k) {
+    if (X[k].translation().x() > x_max) {
+      x_max = X[k].translation().x();
+      k_max = k;
+    }
+  }
+  // Every candidate collides where the flange is within 1 mm of its largest x: the first such
+  // waypoint fails, with the eager checker's message.
+  FakeClearance fake(x_max - 1e-3, true);
+  std::size_t first = X.size();
+  for (std::size_t k = 0; k < X.size() && first == X.size(); ++k) {
+    if (X[k].translation().x() > x_max - 1e-3) first = k;
+  }
+  ASSERT_LE(first, k_max);
+  BranchChoiceOptions o;
+  o.clearance = &fake;
+  const BranchChoiceResult r = urcam::choose_branches(ur5(), X, o);
+  EXPECT_EQ(r.status, BranchChoiceStatus::kNoClearance);
+  ASSERT_TRUE(r.failed_index.has_value());
+  EXPECT_EQ(*r.failed_index, first);
+  EXPECT_NE(r.message.find("waypoint " + std::to_string(first) + ": "), std::string::npos)
+      << r.message;
+  EXPECT_NE(r.message.find("none clear: best misses its margin by 0.01 m (wrist_2_link - fake)"),
+            std::string::npos)
+      << r.message;
+  EXPECT_TRUE(r.q.empty());
 }
 
 TEST(BranchChoice, PrunedSearchFindsTheSameOptimumAsTheFullSearch) {

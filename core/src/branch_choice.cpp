@@ -94,17 +94,43 @@ void validate(const BranchChoiceOptions& o, std::size_t n) {
 struct Rung {
   std::vector<JointVector> q;
   std::vector<int> sample;
+  /// Clearance id of each candidate (see ClearanceKnown).
+  std::vector<std::uint16_t> id;
   /// (sort_key, index) sorted by key: the window search of the speed limit (filled per step).
   std::vector<std::pair<double, int>> by_key;
   BranchChoiceStatus status = BranchChoiceStatus::kOk;
   std::string reason;
 };
 
+/// What is known of the clearance of one waypoint's IK solutions, each named by its id
+/// (free-Z sample * IkSolutions::kMaxSolutions + IK index; its +-2 pi variants place every link
+/// identically and share it). Sorted, no duplicates.
+struct ClearanceKnown {
+  std::vector<std::uint16_t> colliding;
+  std::vector<std::uint16_t> clear;
+  static bool has(const std::vector<std::uint16_t>& v, std::uint16_t id) {
+    return std::binary_search(v.begin(), v.end(), id);
+  }
+  static void add(std::vector<std::uint16_t>& v, std::uint16_t id) {
+    v.insert(std::lower_bound(v.begin(), v.end(), id), id);
+  }
+};
+
+/// How build_rung treats the clearance hook.
+enum class ClearanceMode {
+  kNone,   ///< no hook: every candidate inside the limits
+  kQuery,  ///< query every IK solution not known yet (remember the answer), drop colliding ones
+  kKnown,  ///< no queries: drop the solutions known to collide, keep the rest
+};
+
 /// Fills `rung` with every candidate of the target; sets status/reason when there is none.
+/// `known` (may be null with kNone) is this waypoint's clearance cache.
 void build_rung(const RobotModel& model, const Isometry3& X_BT, const std::vector<double>& angles,
-                const BranchChoiceOptions& o, const JointPositionLimits& limits, Rung& rung) {
+                const BranchChoiceOptions& o, const JointPositionLimits& limits, Rung& rung,
+                ClearanceMode mode = ClearanceMode::kNone, ClearanceKnown* known = nullptr) {
   rung.q.clear();
   rung.sample.clear();
+  rung.id.clear();
   rung.by_key.clear();
   rung.status = BranchChoiceStatus::kOk;
   rung.reason.clear();
@@ -128,9 +154,16 @@ void build_rung(const RobotModel& model, const Isometry3& X_BT, const std::vecto
     for (int i = 0; i < ik.count; ++i) {
       const std::size_t first = rung.q.size();
       const int added = expand_into_limits(ik.q[static_cast<std::size_t>(i)], limits, rung.q);
-      if (added > 0 && o.clearance != nullptr) {
+      const auto id = static_cast<std::uint16_t>(s * IkSolutions::kMaxSolutions +
+                                                 static_cast<std::size_t>(i));
+      if (added > 0 && mode == ClearanceMode::kKnown && ClearanceKnown::has(known->colliding, id)) {
+        rung.q.resize(first);
+        continue;
+      }
+      if (added > 0 && mode == ClearanceMode::kQuery && !ClearanceKnown::has(known->clear, id)) {
         // The +-2 pi variants of one IK solution place every link identically, so one
         // clearance query decides for all of them.
+        // (Known-colliding ones are queried again: the failure message names the best miss.)
         ClearanceWitness witness;
         const double margin = o.clearance->min_margin(rung.q[first], &witness);
         if (margin < 0.0) {
@@ -139,11 +172,14 @@ void build_rung(const RobotModel& model, const Isometry3& X_BT, const std::vecto
             best_margin = margin;
             worst = witness;
           }
+          if (!ClearanceKnown::has(known->colliding, id)) ClearanceKnown::add(known->colliding, id);
           rung.q.resize(first);
           continue;
         }
+        ClearanceKnown::add(known->clear, id);
       }
       rung.sample.insert(rung.sample.end(), static_cast<std::size_t>(added), static_cast<int>(s));
+      rung.id.insert(rung.id.end(), static_cast<std::size_t>(added), id);
     }
   }
   if (rung.q.empty() && rejected > 0) {
@@ -275,12 +311,19 @@ std::vector<double> free_z_angles(const BranchChoiceOptions& o) {
   return angles;
 }
 
-BranchChoiceResult choose_branches(const RobotModel& model,
-                                   const std::vector<Isometry3>& X_BT_targets,
-                                   const BranchChoiceOptions& options) {
+namespace {
+
+/// The dynamic programme over the rungs (the body of choose_branches). `mode` is how the forward
+/// pass treats the clearance hook (the trace back then reuses what it learnt: kKnown); `known`
+/// (one per waypoint, or null with kNone) the clearance cache; `chosen_ids` (may be null) gets
+/// the clearance id of the chosen candidate per waypoint.
+BranchChoiceResult run_dp(const RobotModel& model, const std::vector<Isometry3>& X_BT_targets,
+                          const BranchChoiceOptions& options, const std::vector<double>& angles,
+                          ClearanceMode mode, std::vector<ClearanceKnown>* known,
+                          std::vector<std::uint16_t>* chosen_ids) {
   const std::size_t n = X_BT_targets.size();
-  validate(options, n);
-  const std::vector<double> angles = free_z_angles(options);
+  auto known_at = [&](std::size_t k) { return known != nullptr ? &(*known)[k] : nullptr; };
+  const ClearanceMode trace_mode = mode == ClearanceMode::kNone ? mode : ClearanceMode::kKnown;
   const JointVector v_max = options.max_velocity ? *options.max_velocity : model.limits().velocity;
   const JointPositionLimits& limits = model.limits().position;
   const JointVector& w = options.weights;
@@ -309,7 +352,7 @@ BranchChoiceResult choose_branches(const RobotModel& model,
   std::vector<double> cost_cur;
 
   for (std::size_t k = 0; k < n; ++k) {
-    build_rung(model, X_BT_targets[k], angles, options, limits, cur);
+    build_rung(model, X_BT_targets[k], angles, options, limits, cur, mode, known_at(k));
     result.candidate_counts.push_back(static_cast<int>(cur.q.size()));
     if (cur.status != BranchChoiceStatus::kOk) {
       return fail(k, cur.status, waypoint_prefix(k).append(cur.reason));
@@ -399,11 +442,13 @@ BranchChoiceResult choose_branches(const RobotModel& model,
   result.cost = cost_prev[static_cast<std::size_t>(c)];
   result.q.resize(n);
   result.free_z.resize(n);
+  if (chosen_ids != nullptr) chosen_ids->assign(n, 0);
   for (std::size_t k = n; k-- > 0;) {
-    build_rung(model, X_BT_targets[k], angles, options, limits, cur);
+    build_rung(model, X_BT_targets[k], angles, options, limits, cur, trace_mode, known_at(k));
     const auto ci = static_cast<std::size_t>(c);
     result.q[k] = cur.q[ci];
     result.free_z[k] = angles[static_cast<std::size_t>(cur.sample[ci])];
+    if (chosen_ids != nullptr) (*chosen_ids)[k] = cur.id[ci];
     if (k > 0) c = back[offsets[k] + ci];
   }
   for (std::size_t k = 1; k < n; ++k) {
@@ -413,6 +458,47 @@ BranchChoiceResult choose_branches(const RobotModel& model,
   }
   result.message = "ok";
   return result;
+}
+
+}  // namespace
+
+BranchChoiceResult choose_branches(const RobotModel& model,
+                                   const std::vector<Isometry3>& X_BT_targets,
+                                   const BranchChoiceOptions& options) {
+  const std::size_t n = X_BT_targets.size();
+  validate(options, n);
+  const std::vector<double> angles = free_z_angles(options);
+  if (options.clearance == nullptr) {
+    return run_dp(model, X_BT_targets, options, angles, ClearanceMode::kNone, nullptr, nullptr);
+  }
+  // Lazy clearance: solve without queries (dropping what is known to collide), query only the
+  // chosen candidates, drop those that collide and solve again, until the chosen path is clear.
+  // Only candidates that do collide are ever dropped, so the answer is the optimum over the
+  // clear candidates, as if every candidate had been queried, for about one query per waypoint
+  // instead of one per candidate. After kLazyPasses, or when a pass finds no path, the eager
+  // pass (every candidate queried, the answers so far reused) decides and explains failures.
+  constexpr int kLazyPasses = 6;
+  std::vector<ClearanceKnown> known(n);
+  std::vector<std::uint16_t> ids;
+  for (int pass = 0; pass < kLazyPasses; ++pass) {
+    BranchChoiceResult r =
+        run_dp(model, X_BT_targets, options, angles, ClearanceMode::kKnown, &known, &ids);
+    if (!r.ok()) break;
+    bool all_clear = true;
+    for (std::size_t k = 0; k < n; ++k) {
+      ClearanceKnown& kk = known[k];
+      if (ClearanceKnown::has(kk.clear, ids[k])) continue;
+      ClearanceWitness witness;
+      if (options.clearance->min_margin(r.q[k], &witness) < 0.0) {
+        ClearanceKnown::add(kk.colliding, ids[k]);
+        all_clear = false;
+      } else {
+        ClearanceKnown::add(kk.clear, ids[k]);
+      }
+    }
+    if (all_clear) return r;
+  }
+  return run_dp(model, X_BT_targets, options, angles, ClearanceMode::kQuery, &known, nullptr);
 }
 
 }  // namespace urcam

@@ -82,8 +82,11 @@ struct BranchChoiceOptions {
   std::optional<JointVector> q_start;
   /// Optional clearance hook (not owned, one per thread): candidates whose
   /// `min_margin(q) < 0` (a checked pair closer than its required margin) are dropped. A
-  /// waypoint whose candidates are all dropped fails with kNoClearance. Costs one query per
-  /// candidate (up to C per waypoint).
+  /// waypoint whose candidates are all dropped fails with kNoClearance. Checked lazily: the
+  /// programme is solved, only the chosen candidates are queried, colliding ones are dropped
+  /// and it is solved again (up to 6 passes, then every candidate is queried). The result is
+  /// the same as querying every candidate; the cost is about one query per waypoint when the
+  /// cheapest path is mostly clear, at most one per candidate.
   ClearanceEvaluator* clearance = nullptr;
 };
 
@@ -100,7 +103,8 @@ struct BranchChoiceResult {
   /// the TCP pose reached is X_BT_target * RotZ(free_z[k]).
   std::vector<double> free_z;
   /// Number of candidates per waypoint examined (all waypoints on success, up to and including
-  /// the failing one on failure).
+  /// the failing one on failure). With a clearance hook: the candidates not known to collide
+  /// (lazy checking queries only some of them).
   std::vector<int> candidate_counts;
   /// Minimum total cost of the chosen path: sum_k sum_j w_j dq_kj^2, plus the free-Z and start
   /// terms.
