@@ -114,8 +114,8 @@ TEST(BenchCase, TumblerMetricsMatchTheJob) {
   // path.step = arc length / 59 gives 60 path waypoints, up to the path stage's rounding.
   EXPECT_NEAR(static_cast<double>(r.path_waypoints), 60.0, 3.0);
   EXPECT_NE(r.overrides.find("path.step="), std::string::npos);
-  // The tumbler arc: 120 deg of a 40 mm radius circle, at 30 mm/s (examples/tumbler/job.yaml).
-  const double arc = 40e-3 * 2.0 * M_PI / 3.0;
+  // The tumbler arc: 60 deg of a 40 mm radius circle, at 30 mm/s (examples/tumbler/job.yaml).
+  const double arc = 40e-3 * M_PI / 3.0;
   EXPECT_NEAR(r.process_length_m, arc, 2e-3);
   EXPECT_NEAR(r.lower_bound_s, r.process_length_m / 0.03, 1e-12);
   EXPECT_GT(r.duration_s, r.lower_bound_s);

@@ -422,9 +422,9 @@ TEST(BranchChoice, LazyClearanceFindsTheOptimumOverClearCandidates) {
     EXPECT_NEAR(r.cost, truth, 1e-12 * (1.0 + truth));
     EXPECT_GT(r.cost, free.cost);  // the constraint did bind
     for (const JointVector& q : r.q) EXPECT_GE(fake.min_margin(q, nullptr), 0.0);
-    // About one query per waypoint and pass, far fewer than one per candidate.
-    EXPECT_LE(lazy_queries, 3 * static_cast<long>(X.size()));
-    EXPECT_LT(2 * lazy_queries, eager_queries);
+    // One query per waypoint, plus every candidate of the waypoints where the chosen one
+    // collided: fewer than one per candidate.
+    EXPECT_LT(lazy_queries, eager_queries);
     std::printf("lazy clearance: %ld queries, every candidate: %ld\n", lazy_queries,
                 eager_queries);
   }

@@ -293,5 +293,133 @@ TEST(CollisionScenarios, WallSeamFreeZ0ReportsTheFirstCollidingWaypointAndThePai
   std::printf("wall seam, free-z 0: %s\n", r.message.c_str());
 }
 
+// --- A fillet weld round the foot of a tube (../shared) -------------------------------------
+//
+// plate_round_tube_fillet_weld.stl (metres; thillRobot/seam_detection, GPL-3.0, used as a test
+// input only): a 250 x 500 x 25 mm plate, a tube 50 mm across and 150 mm tall standing on it,
+// and a 1.5 mm weld bead round the tube's foot. Placed with the tube's axis 450 mm in front of
+// the UR5 (Base -y), the plate on the robot's mounting plane. The torch (cone 20 -> 6 mm over
+// 160 mm, TCP 180 mm from the flange) goes once round the foot, its axis in the plane of the
+// tube's axis at 45 degrees to the tube wall and to the plate (the work angle of a fillet
+// weld), the TCP 3 mm out from the corner along the bisector (on the bead), X along the seam.
+
+TEST(CollisionScenarios, FilletWeldRoundTheTubeFootClearsPlateTubeAndLinks) {
+  const std::filesystem::path file =
+      std::filesystem::path(URCAM_SHARED_DATA_DIR) / "meshes" / "plate_round_tube_fillet_weld.stl";
+  if (!std::filesystem::exists(file)) {
+    GTEST_SKIP() << "shared test data absent: " << file.string()
+                 << " (the ../shared/data folder beside the checkout)";
+  }
+  MeshLoadOptions lo;
+  lo.units = LengthUnit::kMetre;
+  MeshLoadResult loaded = load_stl(file, lo);
+  ASSERT_TRUE(loaded.ok()) << loaded.message;
+  const auto part = std::make_shared<const TriangleMesh>(std::move(loaded.mesh));
+  // The tube's axis and radius and the plate's top, from the vertices themselves: the tube's
+  // top rim is every vertex above 170 mm, the plate's top face the highest vertex below 24 mm.
+  Vector3 lo_rim = Vector3::Constant(1e9), hi_rim = Vector3::Constant(-1e9);
+  double plate_top = -1e9;
+  for (const Vector3& v : part->vertices()) {
+    if (v.z() > 0.17) {
+      lo_rim = lo_rim.cwiseMin(v);
+      hi_rim = hi_rim.cwiseMax(v);
+    } else if (v.z() < 0.0236) {
+      plate_top = std::max(plate_top, v.z());
+    }
+  }
+  const Vector3 axis_P(0.5 * (lo_rim.x() + hi_rim.x()), 0.5 * (lo_rim.y() + hi_rim.y()), 0.0);
+  const double radius = 0.5 * (hi_rim.x() - lo_rim.x());
+  ASSERT_NEAR(radius, 0.025, 1e-4);
+  ASSERT_GT(plate_top, 0.02);
+  Isometry3 X_BP = Isometry3::Identity();
+  X_BP.translation() = Vector3(0.0, -0.45, 0.0) - axis_P;
+  const Vector3 axis_B(0.0, -0.45, 0.0);
+
+  // Targets: once round (2 mm steps), starting on the side facing the robot.
+  constexpr double kOut = 0.003;  // TCP from the corner along the bisector
+  const double r_tcp = radius + kOut / std::sqrt(2.0);
+  const double z_tcp = plate_top + kOut / std::sqrt(2.0);
+  const int n = static_cast<int>(std::ceil(2.0 * kPi * r_tcp / 0.002));
+  std::vector<Isometry3> targets;
+  for (int k = 0; k <= n; ++k) {
+    const double phi = kPi / 2 + 2.0 * kPi * k / n;  // pi/2: the +y side, facing the robot
+    const Vector3 radial(std::cos(phi), std::sin(phi), 0.0);
+    const Vector3 tangent(-std::sin(phi), std::cos(phi), 0.0);
+    Isometry3 X = Isometry3::Identity();
+    const Vector3 z = (-radial - Vector3::UnitZ()).normalized();  // into the corner
+    X.linear().col(0) = tangent;
+    X.linear().col(1) = z.cross(tangent);
+    X.linear().col(2) = z;
+    X.translation() = axis_B + r_tcp * radial + Vector3(0, 0, z_tcp);
+    targets.push_back(X);
+  }
+
+  CollisionSceneSpec spec;
+  ShapeSpec torch;
+  torch.kind = ShapeSpec::Kind::kCone;
+  torch.radius = 0.020;
+  torch.radius_top = 0.006;
+  torch.length = 0.160;
+  torch.X_FS.translation() = Vector3(0, 0, 0.080);
+  torch.source = "torch";
+  spec.tool.shapes = {torch};
+  spec.tool.X_TC.translation() = Vector3(0, 0, 0.180);
+  spec.part = part;
+  spec.X_BP = X_BP;
+  spec.margin = 0.005;
+  const auto scene = CollisionScene::build(ur5(), spec);
+  CollisionQuery query(scene);
+
+  PathSolveOptions o;
+  o.stage1.free_z_range = kPi;  // round nozzle
+  o.stage1.free_z_samples = 8;
+  o.stage1.speed = 0.008;  // welding speed
+  o.stage1.X_FT = spec.tool.X_TC;
+  o.stage1.clearance = &query;
+  o.problem.clearance = &query;
+  o.problem.clearance_activation = spec.margin + 0.02;
+  const PathSolveResult r = solvers::solve_path(ur5(), targets, o);
+  ASSERT_EQ(r.status, PathSolveStatus::kSolved) << r.message;
+  ASSERT_EQ(r.q.size(), targets.size());
+
+  // Independent re-check: a fresh query at every output configuration, the closed-form work
+  // angle of the reached tool axis, and every motion between waypoints.
+  CollisionQuery check(scene);
+  double min_tool = std::numeric_limits<double>::infinity();
+  double min_link = std::numeric_limits<double>::infinity();
+  std::string closest_link;
+  for (std::size_t k = 0; k < targets.size(); ++k) {
+    const CellClearance c = check.query(r.q[k]);
+    ASSERT_TRUE(c.ok) << c.message;
+    EXPECT_FALSE(c.collision) << "waypoint " << k;
+    EXPECT_GE(c.min_margin, -1e-6) << "waypoint " << k << ": " << c.worst.body_a << " vs "
+                                   << c.worst.body_b;
+    std::vector<ClearanceWitness> w;
+    ASSERT_TRUE(check.evaluate(r.q[k], 1.0, w));
+    for (const ClearanceWitness& x : w) {
+      if (x.body_b != "part" && x.body_a != "part") continue;
+      const std::string& other = x.body_a == "part" ? x.body_b : x.body_a;
+      if (other == "tool") {
+        min_tool = std::min(min_tool, x.distance);
+      } else if (x.distance < min_link) {
+        min_link = x.distance;
+        closest_link = other;
+      }
+    }
+    const Isometry3 X = ur5().forward(r.q[k]) * o.stage1.X_FT;
+    EXPECT_LT((X.translation() - targets[k].translation()).norm(), 1e-6) << k;
+    // 45 degrees to the plate (the tool axis against the vertical) and to the tube wall.
+    const Vector3 z = X.linear().col(2);
+    EXPECT_NEAR(std::acos(std::clamp(-z.z(), -1.0, 1.0)), kPi / 4, 1e-6) << k;
+  }
+  EXPECT_GE(min_tool, spec.margin - 1e-6);
+  EXPECT_GE(min_link, spec.margin - 1e-6) << closest_link;
+  EXPECT_EQ(expect_segments_clear(check, r.q), static_cast<int>(targets.size()) - 1);
+  std::printf("fillet weld, %zu waypoints round the tube: min torch-part %.4f m, min link-part "
+              "%.4f m (%s); stage 1 %.2f s, stage 2 %.2f s, %d iterations\n",
+              targets.size(), min_tool, min_link, closest_link.c_str(),
+              r.statistics.stage1_seconds, r.statistics.stage2_seconds, r.statistics.iterations);
+}
+
 }  // namespace
 }  // namespace urcam

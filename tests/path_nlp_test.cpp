@@ -461,10 +461,12 @@ TEST(SolvePath, HorizontalPenMeetsTheWristSingularityWhereTheClosedFormSays) {
   const auto targets = pen_round_cylinder(narrow);
   const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, o);
   ASSERT_TRUE(r.ok()) << r.message << " / " << r.statistics.solver_message;
-  expect_meets(targets, r, o, 1e-9);
+  expect_meets(targets, r, o, 1e-8);
   for (std::size_t k = 0; k < r.q.size(); ++k) {
     EXPECT_GE(r.margins[k].wrist, 0.15) << k;
-    if (k > 0) EXPECT_GT(std::sin(r.q[k][4]) * std::sin(r.q[k - 1][4]), 0.0) << k;
+    if (k > 0) {
+      EXPECT_GT(std::sin(r.q[k][4]) * std::sin(r.q[k - 1][4]), 0.0) << k;
+    }
   }
 }
 

@@ -107,12 +107,12 @@ nlohmann::json plan_example(const std::string& name, const TempDir& out) {
 TEST(PlanCli, TumblerExampleFollowsTheCylinder) {
   TempDir out("plan_tumbler");
   const nlohmann::json report = plan_example("tumbler", out);
-  // Three picks 60 deg apart on a 40 mm radius, 128 facets: the geodesic at constant height is
-  // the polygon's arc, about 120 deg * 40 mm * sin(pi/128) / (pi/128); the 2 mm chords between
+  // Three picks 30 deg apart on a 40 mm radius, 128 facets: the geodesic at constant height is
+  // the polygon's arc, about 60 deg * 40 mm * sin(pi/128) / (pi/128); the 2 mm chords between
   // waypoints cut the polygon's corners and the end picks lie between facet corners, which
   // together stay below 0.05 %.
   const double facets = 128.0;
-  const double expected = 2.0 * std::acos(-1.0) / 3.0 * 0.040 * std::sin(std::acos(-1.0) / facets) /
+  const double expected = std::acos(-1.0) / 3.0 * 0.040 * std::sin(std::acos(-1.0) / facets) /
                           (std::acos(-1.0) / facets);
   EXPECT_NEAR(report["summary"]["process_length_m"].get<double>(), expected, 5e-4 * expected);
   const urcam::Trajectory t = urcam::read_trajectory_csv(out.path("trajectory.csv"));

@@ -108,6 +108,8 @@ struct Rung {
 struct ClearanceKnown {
   std::vector<std::uint16_t> colliding;
   std::vector<std::uint16_t> clear;
+  /// Lazy passes query every candidate of this waypoint (a chosen one collided here).
+  bool query_all = false;
   static bool has(const std::vector<std::uint16_t>& v, std::uint16_t id) {
     return std::binary_search(v.begin(), v.end(), id);
   }
@@ -352,7 +354,9 @@ BranchChoiceResult run_dp(const RobotModel& model, const std::vector<Isometry3>&
   std::vector<double> cost_cur;
 
   for (std::size_t k = 0; k < n; ++k) {
-    build_rung(model, X_BT_targets[k], angles, options, limits, cur, mode, known_at(k));
+    const ClearanceMode mode_k =
+        mode == ClearanceMode::kKnown && (*known)[k].query_all ? ClearanceMode::kQuery : mode;
+    build_rung(model, X_BT_targets[k], angles, options, limits, cur, mode_k, known_at(k));
     result.candidate_counts.push_back(static_cast<int>(cur.q.size()));
     if (cur.status != BranchChoiceStatus::kOk) {
       return fail(k, cur.status, waypoint_prefix(k).append(cur.reason));
@@ -472,11 +476,14 @@ BranchChoiceResult choose_branches(const RobotModel& model,
     return run_dp(model, X_BT_targets, options, angles, ClearanceMode::kNone, nullptr, nullptr);
   }
   // Lazy clearance: solve without queries (dropping what is known to collide), query only the
-  // chosen candidates, drop those that collide and solve again, until the chosen path is clear.
-  // Only candidates that do collide are ever dropped, so the answer is the optimum over the
-  // clear candidates, as if every candidate had been queried, for about one query per waypoint
-  // instead of one per candidate. After kLazyPasses, or when a pass finds no path, the eager
-  // pass (every candidate queried, the answers so far reused) decides and explains failures.
+  // chosen candidates, and solve again until the chosen path is clear; where a chosen candidate
+  // collides, every candidate of that waypoint is queried in the next pass (its neighbours on
+  // the ladder often collide too: one pass per waypoint instead of one per candidate). Only
+  // candidates that do collide are ever dropped, so the answer is the optimum over the clear
+  // candidates, as if every candidate had been queried, for about one query per waypoint where
+  // the cheapest path is clear, and never more than one per candidate plus one per waypoint.
+  // After kLazyPasses, or when a pass finds no path, the eager pass (every candidate queried,
+  // the answers so far reused) decides and explains failures.
   constexpr int kLazyPasses = 6;
   std::vector<ClearanceKnown> known(n);
   std::vector<std::uint16_t> ids;
@@ -491,6 +498,7 @@ BranchChoiceResult choose_branches(const RobotModel& model,
       ClearanceWitness witness;
       if (options.clearance->min_margin(r.q[k], &witness) < 0.0) {
         ClearanceKnown::add(kk.colliding, ids[k]);
+        kk.query_all = true;
         all_clear = false;
       } else {
         ClearanceKnown::add(kk.clear, ids[k]);
