@@ -453,7 +453,22 @@ TEST(SolvePath, HorizontalPenMeetsTheWristSingularityWhereTheClosedFormSays) {
   ASSERT_TRUE(s.failed_index.has_value()) << s.message;
   const double failed_at = with_near[*s.failed_index];
   EXPECT_TRUE(failed_at == a_star + 0.01 || failed_at == 180.0 - a_star - 0.01) << failed_at;
-  EXPECT_NE(s.message.find("wrist singularity"), std::string::npos) << s.message;
+  // (Stage 2 keeps the crossing just before it, and the crossing check meets it first: the
+  // message is about the wrist either way.)
+  EXPECT_NE(s.message.find("wrist"), std::string::npos) << s.message;
+
+  // The wide arc itself, solved: no waypoint is within the threshold of the singularity, but
+  // sin q5 changes sign between two of them, where a linear move would spin joints 4 and 6.
+  const PathSolveResult c = urcam::solvers::solve_path(ur5(), pen_round_cylinder(wide), o);
+  EXPECT_EQ(c.status, PathSolveStatus::kSingular) << c.message;
+  ASSERT_TRUE(c.failed_index.has_value()) << c.message;
+  EXPECT_LE(std::min(std::abs(wide[*c.failed_index] - a_star),
+                     std::abs(wide[*c.failed_index] - (180.0 - a_star))),
+            1.0 + 1e-9)
+      << c.message;
+  EXPECT_NE(c.message.find("the wrist passes through its singularity between them"),
+            std::string::npos)
+      << c.message;
 
   // 60..120 deg (examples/tumbler now) stays on the safe side of both angles: solved, no
   // crossing, |sin q5| well above the threshold.

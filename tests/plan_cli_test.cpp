@@ -72,8 +72,8 @@ TEST(PlanCli, DrawingExamplePlansAChecksProgram) {
     EXPECT_GT(*w.t, t_prev) << k;
     t_prev = *w.t;
     if (w.process.value_or(false)) {
-      // On the paper's board: Base y = -300 mm, x in [0, 0.2], z in [0.3, 0.5].
-      EXPECT_NEAR(w.X_BT().translation().y(), -0.3, 1e-12) << k;
+      // On the board (the paper's layout, at Base y = -400 mm): x in [0, 0.2], z in [0.3, 0.5].
+      EXPECT_NEAR(w.X_BT().translation().y(), -0.4, 1e-12) << k;
       EXPECT_GE(w.X_BT().translation().x(), -1e-9);
       EXPECT_LE(w.X_BT().translation().x(), 0.2 + 1e-9);
       EXPECT_GE(w.X_BT().translation().z(), 0.3 - 1e-9);

@@ -377,6 +377,110 @@ TEST(RetimeProcessSpeed, CornerHoldsSpeedExceptNearTheCorner) {
   EXPECT_LT(worst_acc, 1.0 + 1e-3);
 }
 
+/// A pen drawing as `urcam plan` times it (issue 6, `urcam bench` drawing @ 100/1000): zigzag
+/// strokes with sharp corners drawn at 50 mm/s, each entered and left by a 10 mm lift at the
+/// 250 mm/s travel speed, a waypoint every 2 mm, IK per waypoint as corner_case. Segment k leads
+/// into waypoint k + 1 and carries its `process` flag.
+Trajectory drawing_case(const RobotModel& model, std::vector<double>& segment_speed) {
+  Matrix3 R_down = Eigen::AngleAxisd(std::numbers::pi, Vector3::UnitX()).toRotationMatrix();
+  std::vector<std::pair<Vector3, bool>> points;  // flange position, process flag of the move in
+  const auto line_to = [&](const Vector3& to, bool process) {
+    const Vector3 from = points.back().first;
+    const int steps = std::max(1, static_cast<int>(std::ceil((to - from).norm() / 0.002)));
+    for (int m = 1; m <= steps; ++m) {
+      points.emplace_back(from + (to - from) * (m / static_cast<double>(steps)), process);
+    }
+  };
+  constexpr double kZ = 0.25;
+  constexpr double kLift = 0.01;
+  points.emplace_back(Vector3(0.35, -0.05, kZ + kLift), false);
+  for (int stroke = 0; stroke < 3; ++stroke) {
+    const double y0 = -0.05 + 0.035 * stroke;
+    line_to(Vector3(0.35, y0, kZ), false);  // pen down
+    for (int c = 1; c <= 8; ++c) {          // zigzag: 8 corners of ~80 degrees
+      line_to(Vector3(0.35 + 0.0125 * c, y0 + (c % 2 == 1 ? 0.03 : 0.0), kZ), true);
+    }
+    const Vector3 end = points.back().first;
+    line_to(end + Vector3(0.0, 0.0, kLift), false);                         // pen up
+    if (stroke < 2) line_to(Vector3(0.35, y0 + 0.035, kZ + kLift), false);  // travel
+  }
+  Trajectory path;
+  JointVector prev;
+  prev << 0.0, -1.9, 1.9, -1.57, -1.57, 0.0;
+  for (const auto& [p, process] : points) {
+    Isometry3 X = Isometry3::Identity();
+    X.linear() = R_down;
+    X.translation() = p;
+    const IkSolutions ik = model.inverse(X);
+    EXPECT_TRUE(ik.ok());
+    JointVector best = prev;
+    double best_d = std::numeric_limits<double>::infinity();
+    for (int m = 0; m < ik.count; ++m) {
+      JointVector q = ik.q[static_cast<std::size_t>(m)];
+      for (int j = 0; j < kNumJoints; ++j) q[j] = prev[j] + test::wrap_angle(q[j] - prev[j]);
+      if ((q - prev).norm() < best_d) {
+        best_d = (q - prev).norm();
+        best = q;
+      }
+    }
+    prev = best;
+    Waypoint w;
+    w.move = MoveType::kMoveJ;
+    w.q = best;
+    w.process = process;
+    path.waypoints.push_back(w);
+  }
+  segment_speed.clear();
+  for (std::size_t k = 1; k < points.size(); ++k) {
+    segment_speed.push_back(points[k].second ? 0.05 : 0.25);
+  }
+  return path;
+}
+
+TEST(RetimeProcessSpeed, DrawingWithTravelMovesConverges) {
+  // Regression (issue 6): with the plan's settings (chord knots, N = max(2400, 4 n), per-segment
+  // caps) the tightening never converged: where a 250 mm/s travel segment meets a 50 mm/s
+  // process segment at a knot inside a grid interval, and where the path's third derivative
+  // jumps at a knot, the excess is not at one of the interval's constraint points, so scaling
+  // the interval's limits by it shrank it only geometrically ("the limits still exceeded after
+  // 60 tightening passes (velocity ratio 1.0000477, ...)").
+  RobotDescription d;
+  d.name = "ur5-dh";
+  d.chain = test::chain_from_dh(test::kUr5);
+  const RobotModel model(d);
+  RetimeOptions o;
+  const Trajectory path = drawing_case(model, o.segment_tcp_speed);
+  ASSERT_FALSE(HasFailure());
+  o.max_velocity = model.limits().velocity;
+  o.max_acceleration = model.limits().acceleration;
+  o.max_tcp_speed = 0.05;
+  o.robot = &model;
+  o.knots = KnotSpacing::kChordLength;
+  o.grid_intervals = std::max<std::size_t>(2400, 4 * path.waypoints.size());
+  for (const bool tcp : {true, false}) {
+    RetimeOptions oi = o;
+    if (!tcp) {
+      oi.max_tcp_speed.reset();
+      oi.segment_tcp_speed.clear();
+    }
+    const RetimeResult r = retime(path, oi);
+    ASSERT_TRUE(r.ok()) << (tcp ? "TCP caps: " : "joint limits only: ") << r.message;
+    std::printf(
+        "drawing (%zu waypoints, N %zu, %s): duration %.6f s, passes %d, 1 kHz v %.9f "
+        "a %.9f tcp %.9f\n",
+        path.waypoints.size(), oi.grid_intervals, tcp ? "TCP caps" : "joints only",
+        r.stats.duration, r.stats.tightening_passes, r.stats.max_velocity_ratio_1khz,
+        r.stats.max_acceleration_ratio_1khz, r.stats.max_tcp_speed_ratio_1khz);
+    EXPECT_LE(r.stats.max_velocity_ratio, 1.0 + 1e-9);
+    EXPECT_LE(r.stats.max_acceleration_ratio, 1.0 + 1e-9);
+    EXPECT_LE(r.stats.max_velocity_ratio_1khz, 1.0 + 1e-6);
+    EXPECT_LE(r.stats.max_acceleration_ratio_1khz, 1.0 + 1e-3);
+    if (tcp) {
+      EXPECT_LE(r.stats.max_tcp_speed_ratio_1khz, 1.0 + 1e-6);
+    }
+  }
+}
+
 TEST(RetimeProcessSpeed, OnlyProcessSegmentsAreReported) {
   // The same corner with the process off on the first half: no start-ramp report there.
   CornerCase c = corner_case();

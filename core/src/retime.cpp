@@ -20,6 +20,12 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr std::size_t kMaxGridIntervals = 10'000'000;
 /// Largest number of forward-backward passes while tightening interval limits.
 constexpr int kMaxPasses = 60;
+/// Most constraint points (cuts) added to one interval; past it the interval's limits are scaled.
+constexpr std::size_t kMaxCuts = 8;
+/// Cuts after which an interval that is still over also has its limits scaled by the excess.
+constexpr std::size_t kCutsBeforeScaling = 2;
+/// Relative distance below a velocity limit within which b counts as on the limit.
+constexpr double kOnLimit = 1e-9;
 /// Relative slack of the closed-form check: rounding of the spline and time-law evaluation.
 constexpr double kCheckSlack = 1e-12;
 /// Relative margin below the limit that a tightened interval aims at (costs ~1e-6 of duration
@@ -78,6 +84,38 @@ struct Sample {
   JointVector dq;
   JointVector ddq;
   double w = 0.0;
+  double tcp = 0.0;  ///< |dp/ds| of the TCP (m per unit s), with a TCP speed limit
+};
+
+/// A constraint point added inside a grid interval (at lambda in [0, 1]) where the check found a
+/// limit exceeded: a cutting plane of the interval's exact feasible set in (b_i, b_i+1).
+struct Cut {
+  double lam = 0.0;
+  Sample p;
+};
+
+/// The largest velocity and acceleration ratios of one interval and where they occur.
+struct Excess {
+  double rv = 0.0;
+  double ra = 0.0;
+  double tcp = 0.0;  ///< the TCP speed part of rv (or a bound of it)
+  double vel_s = 0.0;
+  double acc_s = 0.0;
+  bool vel_at_knot = false;  ///< vel_s is a spline knot inside the interval
+  std::size_t vel_piece = 0;
+  std::size_t acc_piece = 0;
+};
+
+/// The b_i, b_i+1 with which an interval last passed the check, and its ratios then; and the
+/// b_i, b_i+1 of its last TCP speed search that found the cap held, with the ratio found.
+struct Passed {
+  double x = std::numeric_limits<double>::quiet_NaN();
+  double y = std::numeric_limits<double>::quiet_NaN();
+  double rv = 0.0;
+  double ra = 0.0;
+  double tcp_x = std::numeric_limits<double>::quiet_NaN();
+  double tcp_y = std::numeric_limits<double>::quiet_NaN();
+  double tcp_ratio = 0.0;
 };
 
 /// Per interval i: the samples at lambda = 0, 1/2, 1 share the grid-point samples.
@@ -88,17 +126,29 @@ struct Grid {
   std::vector<Sample> mid;  // n midpoints
 };
 
-/// Maximum of |p| on [0, 1] for the quadratic with p(0) = p0, p(1/2) = pm, p(1) = p1, and its
-/// roots in (0, 1) (count returned in `nroots`).
-double quadratic_abs_max(double p0, double pm, double p1, double roots[2], int& nroots) {
+/// Maximum of |p| on [0, 1] for the quadratic with p(0) = p0, p(1/2) = pm, p(1) = p1, where it
+/// is (`where`), and its roots in (0, 1) (count returned in `nroots`).
+double quadratic_abs_max(double p0, double pm, double p1, double roots[2], int& nroots,
+                         double& where) {
   const double A = 2.0 * p0 - 4.0 * pm + 2.0 * p1;
   const double B = -3.0 * p0 + 4.0 * pm - p1;
   const double C = p0;
-  double m = std::max(std::abs(p0), std::abs(p1));
+  double m = std::abs(p0);
+  where = 0.0;
+  if (std::abs(p1) > m) {
+    m = std::abs(p1);
+    where = 1.0;
+  }
   nroots = 0;
   if (A != 0.0) {
     const double tv = -B / (2.0 * A);
-    if (tv > 0.0 && tv < 1.0) m = std::max(m, std::abs(C + tv * (B + tv * A)));
+    if (tv > 0.0 && tv < 1.0) {
+      const double mv = std::abs(C + tv * (B + tv * A));
+      if (mv > m) {
+        m = mv;
+        where = tv;
+      }
+    }
     const double disc = B * B - 4.0 * A * C;
     if (disc >= 0.0) {
       const double sq = std::sqrt(disc);
@@ -142,11 +192,16 @@ class Retimer {
     setup_end_laws();
     acc_scale_.assign(n, 1.0);
     vel_scale_.assign(n, 1.0);
+    cuts_.assign(n, {});
+    dirty_.assign(n, 0);
+    dirty_list_.clear();
+    k_changed_.assign(n + 1, 0);
+    passed_.assign(n, Passed{});
     kmin_.assign(n + 1, 0.0);
     kmax_.assign(n + 1, 0.0);
     b_.assign(n + 1, 0.0);
-    lower_.reserve(3 * kNumJoints + 4);
-    upper_.reserve(3 * kNumJoints + 3 + 4);
+    lower_.reserve((3 + kMaxCuts) * kNumJoints + 4);
+    upper_.reserve((3 + kMaxCuts) * (kNumJoints + 1) + 4);
   }
 
   /// Whether interval 0 (end = 0) or N-1 (end = 1) uses the end law, and its cap on b_1 / b_N-1.
@@ -161,124 +216,171 @@ class Retimer {
     kmin_[n] = b_end;
     kmax_[n] = b_end;
     if (g_.at[n].w * b_end > 1.0) return fail(n, "the end path speed exceeds the velocity limits");
+    // After the first pass, only what the new cuts and scales change is recomputed: K_i depends
+    // on K_i+1 and interval i's lines, b_i+1 on b_i, K_i+1 and interval i's lines, so an
+    // interval that is not dirty and whose inputs came out bit-identical keeps its values (the
+    // same as a full pass gives).
+    const bool incremental = solved_;
     for (std::size_t i = n; i-- > 0;) {
-      if (i == n - 1 && end_law_[1]) {
-        kmin_[i] = 0.0;
-        kmax_[i] = end_cap_[1];
+      if (incremental && !dirty_[i] && !k_changed_[i + 1]) {
+        k_changed_[i] = 0;
         continue;
       }
-      if (i == 0 && end_law_[0]) {
-        if (kmin_[1] > end_cap_[0]) return fail(1, "no feasible path speed after the start");
-        kmin_[0] = 0.0;
-        kmax_[0] = 0.0;
-        continue;
-      }
-      double xcap = kInf;
-      build_lines(i, xcap);
-      double xlo = 0.0;
-      double xhi = xcap;
-      lower_.push_back({kmin_[i + 1], 0.0});
-      upper_.push_back({kmax_[i + 1], 0.0});
-      if (kmin_[i + 1] == 0.0) {
-        // The origin is feasible, so the feasible x form [0, xhi] and h(x) = min upper - max
-        // lower is concave with h(0) >= 0: Newton steps from the right on the active pair reach
-        // its largest root exactly in a few O(m) steps (each pair's root bounds it from above).
-        if (!(xhi < kInf)) xhi = 1e100;
-        bool found = false;
-        for (int iter = 0; iter < 200; ++iter) {
-          const Line* lo = &lower_[0];
-          double lmax = -kInf;
-          for (const Line& l : lower_) {
-            const double v = l.p + l.slope * xhi;
-            if (v > lmax) {
-              lmax = v;
-              lo = &l;
-            }
-          }
-          const Line* up = &upper_[0];
-          double umin = kInf;
-          for (const Line& u : upper_) {
-            const double v = u.p + u.slope * xhi;
-            if (v < umin) {
-              umin = v;
-              up = &u;
-            }
-          }
-          if (umin - lmax >= -1e-13 * (std::abs(umin) + std::abs(lmax))) {
-            found = true;
-            break;
-          }
-          const double dslope = lo->slope - up->slope;
-          const double next = dslope > 0.0 ? (up->p - lo->p) / dslope : -1.0;
-          if (!(next >= 0.0) || next >= xhi) break;
-          xhi = next;
-        }
-        if (found) {
-          kmin_[i] = 0.0;
-          kmax_[i] = xhi;
-          continue;
-        }
-        xhi = xcap;  // stalled on rounding: the exact pairwise bound below decides
-      }
-      // General case (a non-zero end speed): lower bounds on y (path constraints plus y >= kmin,
-      // y >= 0) against upper bounds (path constraints plus y <= kmax): every pair must hold,
-      // which bounds x. O(m^2) per interval.
-      for (const Line& l : lower_) {
-        for (const Line& u : upper_) {
-          const double ds = l.slope - u.slope;
-          const double dp = u.p - l.p;
-          if (ds > 0.0) {
-            xhi = std::min(xhi, dp / ds);
-          } else if (ds < 0.0) {
-            xlo = std::max(xlo, dp / ds);
-          } else if (dp < -1e-15 * (std::abs(u.p) + std::abs(l.p))) {
-            return fail(i, "no feasible path speed (acceleration limits)");
-          }
-        }
-      }
-      if (xhi < xlo) {
-        if (xhi < xlo - 1e-12 * std::max(1.0, xlo)) {
-          return fail(i, "no feasible path speed that can still reach the end");
-        }
-        xhi = xlo;
-      }
-      kmin_[i] = xlo;
-      kmax_[i] = xhi;
+      const double kmin = kmin_[i];
+      const double kmax = kmax_[i];
+      if (!backward_step(i)) return false;
+      k_changed_[i] = (kmin_[i] != kmin || kmax_[i] != kmax) ? 1 : 0;
     }
-    if (b_start > kmax_[0] * (1 + 1e-12) || b_start < kmin_[0] * (1 - 1e-12)) {
-      return fail(0, "the start path speed is outside what the limits allow");
+    bool b_changed = true;
+    if (!incremental || k_changed_[0]) {
+      if (b_start > kmax_[0] * (1 + 1e-12) || b_start < kmin_[0] * (1 - 1e-12)) {
+        return fail(0, "the start path speed is outside what the limits allow");
+      }
+      const double before = b_[0];
+      b_[0] = std::clamp(b_start, kmin_[0], kmax_[0]);
+      b_changed = !incremental || b_[0] != before;
+    } else {
+      b_changed = false;
     }
-    b_[0] = std::clamp(b_start, kmin_[0], kmax_[0]);
     for (std::size_t i = 0; i < n; ++i) {
-      if (i == 0 && end_law_[0]) {
-        b_[1] = std::max(std::min(end_cap_[0], kmax_[1]), kmin_[1]);
-        continue;
-      }
-      if (i == n - 1 && end_law_[1]) {
-        b_[n] = 0.0;
-        continue;
-      }
-      double xcap = kInf;
-      build_lines(i, xcap);
-      const double x = b_[i];
-      double ylo = std::max(kmin_[i + 1], 0.0);
-      double yhi = kmax_[i + 1];
-      for (const Line& l : lower_) ylo = std::max(ylo, l.p + l.slope * x);
-      for (const Line& u : upper_) yhi = std::min(yhi, u.p + u.slope * x);
-      // yhi < ylo only by rounding here: K_i guarantees a successor.
-      b_[i + 1] = std::max(yhi >= ylo ? yhi : ylo, 0.0);
+      if (incremental && !b_changed && !dirty_[i] && !k_changed_[i + 1]) continue;
+      const double before = b_[i + 1];
+      forward_step(i);
+      b_changed = b_[i + 1] != before;
     }
     b_[n] = b_end;
+    solved_ = true;
+    for (const std::size_t i : dirty_list_) dirty_[i] = 0;
+    dirty_list_.clear();
     return true;
+  }
+
+  /// Backward step: the controllable set K_i from K_i+1. False when infeasible.
+  bool backward_step(std::size_t i) {
+    const std::size_t n = g_.n;
+    if (i == n - 1 && end_law_[1]) {
+      kmin_[i] = 0.0;
+      kmax_[i] = end_cap_[1];
+      return true;
+    }
+    if (i == 0 && end_law_[0]) {
+      if (kmin_[1] > end_cap_[0]) return fail(1, "no feasible path speed after the start");
+      kmin_[0] = 0.0;
+      kmax_[0] = 0.0;
+      return true;
+    }
+    double xcap = kInf;
+    build_lines(i, xcap);
+    double xlo = 0.0;
+    double xhi = xcap;
+    lower_.push_back({kmin_[i + 1], 0.0});
+    upper_.push_back({kmax_[i + 1], 0.0});
+    if (kmin_[i + 1] == 0.0) {
+      // The origin is feasible, so the feasible x form [0, xhi] and h(x) = min upper - max
+      // lower is concave with h(0) >= 0: Newton steps from the right on the active pair reach
+      // its largest root exactly in a few O(m) steps (each pair's root bounds it from above).
+      if (!(xhi < kInf)) xhi = 1e100;
+      bool found = false;
+      for (int iter = 0; iter < 200; ++iter) {
+        const Line* lo = &lower_[0];
+        double lmax = -kInf;
+        for (const Line& l : lower_) {
+          const double v = l.p + l.slope * xhi;
+          if (v > lmax) {
+            lmax = v;
+            lo = &l;
+          }
+        }
+        const Line* up = &upper_[0];
+        double umin = kInf;
+        for (const Line& u : upper_) {
+          const double v = u.p + u.slope * xhi;
+          if (v < umin) {
+            umin = v;
+            up = &u;
+          }
+        }
+        if (umin - lmax >= -1e-13 * (std::abs(umin) + std::abs(lmax))) {
+          found = true;
+          break;
+        }
+        const double dslope = lo->slope - up->slope;
+        const double next = dslope > 0.0 ? (up->p - lo->p) / dslope : -1.0;
+        if (!(next >= 0.0) || next >= xhi) break;
+        xhi = next;
+      }
+      if (found) {
+        kmin_[i] = 0.0;
+        kmax_[i] = xhi;
+        return true;
+      }
+      xhi = xcap;  // stalled on rounding: the exact pairwise bound below decides
+    }
+    // General case (a non-zero end speed): lower bounds on y (path constraints plus y >= kmin,
+    // y >= 0) against upper bounds (path constraints plus y <= kmax): every pair must hold,
+    // which bounds x. O(m^2) per interval.
+    for (const Line& l : lower_) {
+      for (const Line& u : upper_) {
+        const double ds = l.slope - u.slope;
+        const double dp = u.p - l.p;
+        if (ds > 0.0) {
+          xhi = std::min(xhi, dp / ds);
+        } else if (ds < 0.0) {
+          xlo = std::max(xlo, dp / ds);
+        } else if (dp < -1e-15 * (std::abs(u.p) + std::abs(l.p))) {
+          return fail(i, "no feasible path speed (acceleration limits)");
+        }
+      }
+    }
+    if (xhi < xlo) {
+      if (xhi < xlo - 1e-12 * std::max(1.0, xlo)) {
+        return fail(i, "no feasible path speed that can still reach the end");
+      }
+      xhi = xlo;
+    }
+    kmin_[i] = xlo;
+    kmax_[i] = xhi;
+    return true;
+  }
+
+  /// Forward step: the greedy b_i+1 from b_i.
+  void forward_step(std::size_t i) {
+    const std::size_t n = g_.n;
+    if (i == 0 && end_law_[0]) {
+      b_[1] = std::max(std::min(end_cap_[0], kmax_[1]), kmin_[1]);
+      return;
+    }
+    if (i == n - 1 && end_law_[1]) {
+      b_[n] = 0.0;
+      return;
+    }
+    double xcap = kInf;
+    build_lines(i, xcap);
+    const double x = b_[i];
+    double ylo = std::max(kmin_[i + 1], 0.0);
+    double yhi = kmax_[i + 1];
+    for (const Line& l : lower_) ylo = std::max(ylo, l.p + l.slope * x);
+    for (const Line& u : upper_) yhi = std::min(yhi, u.p + u.slope * x);
+    // yhi < ylo only by rounding here: K_i guarantees a successor.
+    b_[i + 1] = std::max(yhi >= ylo ? yhi : ylo, 0.0);
   }
 
   /// Closed-form check of every interval: the largest joint velocity and acceleration ratios,
   /// and tightening of the intervals that exceed 1. Returns true when nothing needed tightening.
+  ///
+  /// An interval over a limit gets a cut: a constraint point at the place of its largest excess
+  /// (acceleration and velocity lines there, with the margins), so the next pass holds the limit
+  /// exactly where it was exceeded. Scaling the interval's limits by the excess instead (the
+  /// fallback after kMaxCuts cuts) assumes that the excess shrinks in proportion, which fails
+  /// where the peak is not at one of the interval's constraint points: at a spline knot inside
+  /// the interval (the path's third derivative jumps there, and the TCP speed cap jumps where a
+  /// travel segment meets a process segment) or where b_i is held by the neighbouring interval;
+  /// there the excess only shrinks geometrically and 60 passes did not reach the check's 1e-12.
+  /// Intervals whose b_i, b_i+1 did not change since they last passed are not checked again.
   bool check_and_tighten(double& vmax_ratio, double& amax_ratio) {
     vmax_ratio = 0.0;
     amax_ratio = 0.0;
     bool clean = true;
-    const std::vector<double>& knots = spline_.knots();
     std::size_t hint = 0;
     for (std::size_t i = 0; i < g_.n; ++i) {
       if ((i == 0 && end_law_[0]) || (i == g_.n - 1 && end_law_[1])) {
@@ -289,118 +391,72 @@ class Retimer {
         amax_ratio = std::max(amax_ratio, bb * end_acc_[e]);
         continue;
       }
-      const double s0 = grid_s(i);
-      const double s1 = grid_s(i + 1);
       const double x = b_[i];
       const double y = b_[i + 1];
-      const double a = (y - x) / (2.0 * g_.ds);
-      double rv = 0.0;
-      double ra = 0.0;
-      // Sub-ranges between the spline knots inside the interval: the joint acceleration
-      // q' a + q'' b(s) is one quadratic in s on each.
-      hint = spline_.piece(s0, hint);
-      double u0 = s0;
-      std::size_t k = hint;
-      while (true) {
-        const double u1 = (k + 1 < knots.size() - 1 && knots[k + 1] < s1) ? knots[k + 1] : s1;
-        const bool whole = (u0 == s0 && u1 == s1);
-        const Sample* p0 = nullptr;
-        const Sample* pm = nullptr;
-        const Sample* p1 = nullptr;
-        if (whole) {
-          p0 = &g_.at[i];
-          pm = &g_.mid[i];
-          p1 = &g_.at[i + 1];
+      Passed& memo = passed_[i];
+      if (memo.x == x && memo.y == y) {
+        vmax_ratio = std::max(vmax_ratio, memo.rv);
+        amax_ratio = std::max(amax_ratio, memo.ra);
+        continue;
+      }
+      // b only falls from pass to pass, and the TCP speed ratio is sqrt(b) times a function
+      // of s: b_i <= f b_i', b_i+1 <= f b_i+1' bound it by sqrt(f) times the ratio found at
+      // (b_i', b_i+1'), which saves the TCP search (the costly part) on most intervals.
+      double tcp_bound = -1.0;
+      if (o_.max_tcp_speed && x <= memo.tcp_x && y <= memo.tcp_y) {
+        const double f = std::max(memo.tcp_x > 0.0 ? x / memo.tcp_x : 0.0,
+                                  memo.tcp_y > 0.0 ? y / memo.tcp_y : 0.0);
+        tcp_bound = memo.tcp_ratio * std::sqrt(f);
+      }
+      const Excess e = check_interval(i, x, y, hint, tcp_bound);
+      if (o_.max_tcp_speed && tcp_bound < 0.0 && e.tcp <= 1.0 + kCheckSlack) {
+        memo.tcp_x = x;
+        memo.tcp_y = y;
+        memo.tcp_ratio = e.tcp;
+      }
+      vmax_ratio = std::max(vmax_ratio, e.rv);
+      amax_ratio = std::max(amax_ratio, e.ra);
+      const bool acc_over = e.ra > 1.0 + kCheckSlack;
+      const bool vel_over = e.rv > 1.0 + kCheckSlack;
+      if (!acc_over && !vel_over) {
+        memo.x = x;
+        memo.y = y;
+        memo.rv = e.rv;
+        memo.ra = e.ra;
+        continue;
+      }
+      clean = false;
+      if (!dirty_[i]) {
+        dirty_[i] = 1;
+        dirty_list_.push_back(i);
+      }
+      memo.x = std::numeric_limits<double>::quiet_NaN();
+      std::vector<Cut>& cuts = cuts_[i];
+      if (acc_over) {
+        // A cut at the peak; an interval still over after kCutsBeforeScaling cuts (the peak
+        // moves towards an end of the interval that sits on its limit: each cut only halves the
+        // distance) also has its limit scaled by the excess, with a margin of kShrinkMargin so
+        // that the small change of the neighbours' b does not bring the excess straight back.
+        const bool repeated = cuts.size() >= kCutsBeforeScaling;
+        if (cuts.size() < kMaxCuts) add_cut(i, e.acc_piece, e.acc_s);
+        if (repeated) acc_scale_[i] *= (1.0 - kShrinkMargin) / e.ra;
+      }
+      if (vel_over) {
+        // Where an end of the interval sits on its (scaled) velocity limit, the velocity
+        // limits of both ends are scaled: an interior velocity line would couple b_i and b_i+1
+        // and make the greedy pass chatter ~1e-5 below a speed cap. Where neither end is on it
+        // (b held by the neighbours, so scaling would not bind for many passes) or the peak is
+        // at a knot inside the interval (where a travel segment's cap meets a process
+        // segment's): a cut at the peak.
+        const double sv2 = vel_scale_[i] * vel_scale_[i];
+        const bool on_limit = x * g_.at[i].w >= (1.0 - kOnLimit) * sv2 &&
+                              y * g_.at[i + 1].w >= (1.0 - kOnLimit) * sv2;
+        if ((e.vel_at_knot || !on_limit) && cuts.size() < kMaxCuts) {
+          add_cut(i, e.vel_piece, e.vel_s);
         } else {
-          fill_sample(k, u0, tmp_[0]);
-          fill_sample(k, 0.5 * (u0 + u1), tmp_[1]);
-          fill_sample(k, u1, tmp_[2]);
-          p0 = &tmp_[0];
-          pm = &tmp_[1];
-          p1 = &tmp_[2];
+          vel_scale_[i] *= (1.0 - kVelocityShrinkMargin) / e.rv;
         }
-        const double bu0 = x + 2.0 * a * (u0 - s0);
-        const double bum = x + 2.0 * a * (0.5 * (u0 + u1) - s0);
-        const double bu1 = x + 2.0 * a * (u1 - s0);
-        for (int j = 0; j < kNumJoints; ++j) {
-          const double amax = o_.max_acceleration[j];
-          const double vmax = o_.max_velocity[j];
-          const double f0 = p0->dq[j] * a + p0->ddq[j] * bu0;
-          const double fm = pm->dq[j] * a + pm->ddq[j] * bum;
-          const double f1 = p1->dq[j] * a + p1->ddq[j] * bu1;
-          double roots[2];
-          int nroots = 0;
-          ra = std::max(ra, quadratic_abs_max(f0, fm, f1, roots, nroots) / amax);
-          // d/ds (q'^2 b) = 2 q' qddot: the speed peaks where the acceleration is zero.
-          rv = std::max(rv, std::abs(p0->dq[j]) * std::sqrt(std::max(bu0, 0.0)) / vmax);
-          rv = std::max(rv, std::abs(p1->dq[j]) * std::sqrt(std::max(bu1, 0.0)) / vmax);
-          for (int r = 0; r < nroots; ++r) {
-            const double sr = u0 + roots[r] * (u1 - u0);
-            spline_.evaluate_on(k, sr, tq_, tdq_, tddq_);
-            const double br = std::max(x + 2.0 * a * (sr - s0), 0.0);
-            rv = std::max(rv, std::abs(tdq_[j]) * std::sqrt(br) / vmax);
-          }
-        }
-        if (o_.max_tcp_speed) {
-          // TCP speed is not a polynomial in s: sampled at 17 points of the sub-range, then the
-          // best sample's neighbourhood is searched by golden section (the speed is smooth and
-          // can peak sharply where b rises fast).
-          const auto tcp_ratio = [&](double sr) {
-            spline_.evaluate_on(k, sr, tq_, tdq_, tddq_);
-            const double br = std::max(x + 2.0 * a * (sr - s0), 0.0);
-            return tcp_rate(tq_, tdq_) * std::sqrt(br) / tcp_cap(k);
-          };
-          constexpr int kSamples = 16;
-          int best = 0;
-          double best_ratio = -1.0;
-          for (int m = 0; m <= kSamples; ++m) {
-            const double v = tcp_ratio(u0 + (m / double{kSamples}) * (u1 - u0));
-            if (v > best_ratio) {
-              best_ratio = v;
-              best = m;
-            }
-          }
-          const double h = (u1 - u0) / kSamples;
-          double lo = std::max(u0, u0 + (best - 1) * h);
-          double hi = std::min(u1, u0 + (best + 1) * h);
-          constexpr double kGolden = 0.6180339887498949;
-          double c1 = hi - kGolden * (hi - lo);
-          double c2 = lo + kGolden * (hi - lo);
-          double v1 = tcp_ratio(c1);
-          double v2 = tcp_ratio(c2);
-          for (int it = 0; it < 24; ++it) {
-            if (v1 < v2) {
-              lo = c1;
-              c1 = c2;
-              v1 = v2;
-              c2 = lo + kGolden * (hi - lo);
-              v2 = tcp_ratio(c2);
-            } else {
-              hi = c2;
-              c2 = c1;
-              v2 = v1;
-              c1 = hi - kGolden * (hi - lo);
-              v1 = tcp_ratio(c1);
-            }
-          }
-          rv = std::max({rv, best_ratio, v1, v2});
-        }
-        if (u1 >= s1) break;
-        u0 = u1;
-        ++k;
       }
-      // Scale the interval's limits by the excess, with a margin of kShrinkMargin so that the
-      // small change of the neighbours' b does not bring the excess straight back.
-      if (ra > 1.0 + kCheckSlack) {
-        acc_scale_[i] *= (1.0 - kShrinkMargin) / ra;
-        clean = false;
-      }
-      if (rv > 1.0 + kCheckSlack) {
-        vel_scale_[i] *= (1.0 - kVelocityShrinkMargin) / rv;
-        clean = false;
-      }
-      vmax_ratio = std::max(vmax_ratio, rv);
-      amax_ratio = std::max(amax_ratio, ra);
     }
     return clean;
   }
@@ -466,6 +522,226 @@ class Retimer {
     }
   }
 
+  /// The largest velocity and acceleration ratios over interval i with b_i = x, b_i+1 = y, and
+  /// where they occur (s and spline piece). `hint` is the piece of the previous interval.
+  /// `tcp_bound` >= 0: a known bound of the TCP speed ratio, used instead of searching.
+  Excess check_interval(std::size_t i, double x, double y, std::size_t& hint, double tcp_bound) {
+    const std::vector<double>& knots = spline_.knots();
+    const double s0 = grid_s(i);
+    const double s1 = grid_s(i + 1);
+    const double a = (y - x) / (2.0 * g_.ds);
+    Excess e;
+    e.acc_s = s0;
+    e.vel_s = s0;
+    // Sub-ranges between the spline knots inside the interval: the joint acceleration
+    // q' a + q'' b(s) is one quadratic in s on each.
+    hint = spline_.piece(s0, hint);
+    e.acc_piece = hint;
+    e.vel_piece = hint;
+    double u0 = s0;
+    std::size_t k = hint;
+    while (true) {
+      const double u1 = (k + 1 < knots.size() - 1 && knots[k + 1] < s1) ? knots[k + 1] : s1;
+      const bool whole = (u0 == s0 && u1 == s1);
+      const Sample* p0 = nullptr;
+      const Sample* pm = nullptr;
+      const Sample* p1 = nullptr;
+      if (whole) {
+        p0 = &g_.at[i];
+        pm = &g_.mid[i];
+        p1 = &g_.at[i + 1];
+      } else {
+        fill_sample(k, u0, tmp_[0]);
+        fill_sample(k, 0.5 * (u0 + u1), tmp_[1]);
+        fill_sample(k, u1, tmp_[2]);
+        p0 = &tmp_[0];
+        pm = &tmp_[1];
+        p1 = &tmp_[2];
+      }
+      const double bu0 = x + 2.0 * a * (u0 - s0);
+      const double bum = x + 2.0 * a * (0.5 * (u0 + u1) - s0);
+      const double bu1 = x + 2.0 * a * (u1 - s0);
+      const auto note_vel = [&](double r, double s) {
+        if (r > e.rv) {
+          e.rv = r;
+          e.vel_s = s;
+          e.vel_piece = k;
+          e.vel_at_knot = (s == u0 && u0 > s0) || (s == u1 && u1 < s1);
+        }
+      };
+      for (int j = 0; j < kNumJoints; ++j) {
+        const double amax = o_.max_acceleration[j];
+        const double vmax = o_.max_velocity[j];
+        const double f0 = p0->dq[j] * a + p0->ddq[j] * bu0;
+        const double fm = pm->dq[j] * a + pm->ddq[j] * bum;
+        const double f1 = p1->dq[j] * a + p1->ddq[j] * bu1;
+        double roots[2];
+        int nroots = 0;
+        double where = 0.0;
+        const double ra = quadratic_abs_max(f0, fm, f1, roots, nroots, where) / amax;
+        if (ra > e.ra) {
+          e.ra = ra;
+          e.acc_s = u0 + where * (u1 - u0);
+          e.acc_piece = k;
+        }
+        // d/ds (q'^2 b) = 2 q' qddot: the speed peaks where the acceleration is zero.
+        note_vel(std::abs(p0->dq[j]) * std::sqrt(std::max(bu0, 0.0)) / vmax, u0);
+        note_vel(std::abs(p1->dq[j]) * std::sqrt(std::max(bu1, 0.0)) / vmax, u1);
+        for (int r = 0; r < nroots; ++r) {
+          const double sr = u0 + roots[r] * (u1 - u0);
+          spline_.evaluate_on(k, sr, tq_, tdq_, tddq_);
+          const double br = std::max(x + 2.0 * a * (sr - s0), 0.0);
+          note_vel(std::abs(tdq_[j]) * std::sqrt(br) / vmax, sr);
+        }
+      }
+      if (o_.max_tcp_speed && tcp_bound < 0.0) {
+        double where = u0;
+        const double rt = tcp_peak(k, u0, u1, s0, x, a, *p0, *p1, where);
+        e.tcp = std::max(e.tcp, rt);
+        note_vel(rt, where);
+      }
+      if (u1 >= s1) break;
+      u0 = u1;
+      ++k;
+    }
+    if (tcp_bound >= 0.0) {
+      e.tcp = tcp_bound;
+      e.rv = std::max(e.rv, tcp_bound);
+    }
+    return e;
+  }
+
+  /// Largest TCP speed ratio on the sub-range [u0, u1] of spline piece k (b = x + 2 a (s - s0)),
+  /// and where (`where`). The TCP speed is not a polynomial in s: sampled at 9 points of the
+  /// sub-range (the ends from p0, p1), then the neighbourhood of every local maximum of the
+  /// samples is searched by golden section (the speed is smooth; a sub-range is at most one grid
+  /// interval). Not a proof.
+  double tcp_peak(std::size_t k, double u0, double u1, double s0, double x, double a,
+                  const Sample& p0, const Sample& p1, double& where) {
+    const double cap = tcp_cap(k);
+    const auto tcp_ratio = [&](double sr) {
+      spline_.evaluate_on(k, sr, tq_, tdq_, tddq_);
+      const double br = std::max(x + 2.0 * a * (sr - s0), 0.0);
+      return tcp_rate(tq_, tdq_) * std::sqrt(br) / cap;
+    };
+    constexpr int kSamples = 8;
+    double v[kSamples + 1];
+    for (int m = 0; m <= kSamples; ++m) {
+      if (m == 0) {
+        v[m] = p0.tcp * std::sqrt(std::max(x + 2.0 * a * (u0 - s0), 0.0)) / cap;
+      } else if (m == kSamples) {
+        v[m] = p1.tcp * std::sqrt(std::max(x + 2.0 * a * (u1 - s0), 0.0)) / cap;
+      } else {
+        v[m] = tcp_ratio(u0 + (m / double{kSamples}) * (u1 - u0));
+      }
+    }
+    const double h = (u1 - u0) / kSamples;
+    double best_ratio = v[0];
+    where = u0;
+    for (int m = 0; m <= kSamples; ++m) {
+      if (v[m] > best_ratio) {
+        best_ratio = v[m];
+        where = u0 + m * h;
+      }
+      // Every local maximum of the samples: a peak between two samples that are both below a
+      // higher end sample is not missed (the cuts pin the speed at their points, so a curve
+      // with several humps is common).
+      const bool left = m == 0 || v[m] >= v[m - 1];
+      const bool right = m == kSamples || v[m] >= v[m + 1];
+      if (!left || !right) continue;
+      if (m > 0 && m < kSamples &&
+          parabolic_peak(tcp_ratio, u0 + m * h, h, v[m - 1], v[m], v[m + 1], best_ratio, where)) {
+        continue;
+      }
+      double lo = std::max(u0, u0 + (m - 1) * h);
+      double hi = std::min(u1, u0 + (m + 1) * h);
+      constexpr double kGolden = 0.6180339887498949;
+      double c1 = hi - kGolden * (hi - lo);
+      double c2 = lo + kGolden * (hi - lo);
+      double v1 = tcp_ratio(c1);
+      double v2 = tcp_ratio(c2);
+      for (int it = 0; it < 24; ++it) {
+        if (v1 < v2) {
+          lo = c1;
+          c1 = c2;
+          v1 = v2;
+          c2 = lo + kGolden * (hi - lo);
+          v2 = tcp_ratio(c2);
+        } else {
+          hi = c2;
+          c2 = c1;
+          v2 = v1;
+          c1 = hi - kGolden * (hi - lo);
+          v1 = tcp_ratio(c1);
+        }
+      }
+      if (v1 > best_ratio) {
+        best_ratio = v1;
+        where = c1;
+      }
+      if (v2 > best_ratio) {
+        best_ratio = v2;
+        where = c2;
+      }
+    }
+    return best_ratio;
+  }
+
+  /// Successive parabolic interpolation for the maximum of a smooth f bracketed by f(b - h) =
+  /// fa <= f(b) = fb >= f(b + h) = fc: raises `best` (and `where`) to the maximum found. Returns
+  /// false when the parabolas stop being concave or leave the bracket (then golden section).
+  template <class F>
+  static bool parabolic_peak(const F& f, double b, double h, double fa, double fb, double fc,
+                             double& best, double& where) {
+    double a = b - h;
+    double c = b + h;
+    for (int it = 0; it < 12; ++it) {
+      const double p = (b - a) * (fb - fc);
+      const double q = (b - c) * (fb - fa);
+      const double den = p - q;
+      if (!(den > 0.0)) return fb == fa && fb == fc;  // flat: the value is the maximum
+      const double x = b - 0.5 * ((b - a) * p - (b - c) * q) / den;
+      if (!(x > a && x < c)) return false;
+      const double fx = f(x);
+      if (fx > best) {
+        best = fx;
+        where = x;
+      }
+      const bool done = std::abs(x - b) <= 1e-9 * h;
+      if (x > b) {
+        if (fx >= fb) {
+          a = b;
+          fa = fb;
+          b = x;
+          fb = fx;
+        } else {
+          c = x;
+          fc = fx;
+        }
+      } else {
+        if (fx >= fb) {
+          c = b;
+          fc = fb;
+          b = x;
+          fb = fx;
+        } else {
+          a = x;
+          fa = fx;
+        }
+      }
+      if (done) return true;
+    }
+    return true;
+  }
+
+  /// Adds a constraint point to interval i at s (on spline piece k).
+  void add_cut(std::size_t i, std::size_t k, double s) {
+    Cut c;
+    c.lam = std::clamp((s - grid_s(i)) / g_.ds, 0.0, 1.0);
+    fill_sample(k, s, c.p);
+    cuts_[i].push_back(c);
+  }
+
   bool fail(std::size_t i, const char* why) {
     failure_index_ = i;
     failure_ = why;
@@ -484,8 +760,10 @@ class Retimer {
       const double r = out.dq[j] / o_.max_velocity[j];
       w = std::max(w, r * r);
     }
+    out.tcp = 0.0;
     if (o_.max_tcp_speed) {
-      const double r = tcp_rate(tq_, out.dq) / tcp_cap(piece);
+      out.tcp = tcp_rate(tq_, out.dq);
+      const double r = out.tcp / tcp_cap(piece);
       w = std::max(w, r * r);
     }
     out.w = w;
@@ -512,6 +790,15 @@ class Retimer {
       // pass chatter (b zig-zags ~1e-5 below a speed cap); the check below tightens the rare
       // interval whose linear b(s) rises above the cap between its ends.
       if (p.w > 0.0 && k != 1) add_velocity(p.w, sv2, lam, xcap);
+    }
+    // Cuts: the limits with their margins where the check found them exceeded.
+    constexpr double kVelocityCut = (1.0 - kVelocityShrinkMargin) * (1.0 - kVelocityShrinkMargin);
+    for (const Cut& c : cuts_[i]) {
+      for (int j = 0; j < kNumJoints; ++j) {
+        add_acceleration(c.p.dq[j], c.p.ddq[j], c.lam, inv2ds,
+                         (1.0 - kShrinkMargin) * sa * o_.max_acceleration[j], xcap);
+      }
+      if (c.p.w > 0.0) add_velocity(c.p.w, kVelocityCut * sv2, c.lam, xcap);
     }
   }
 
@@ -548,6 +835,12 @@ class Retimer {
   const RetimeOptions& o_;
   Grid g_;
   std::vector<double> acc_scale_, vel_scale_, kmin_, kmax_, b_;
+  std::vector<std::vector<Cut>> cuts_;  // per interval
+  bool solved_ = false;                 // a full pass has run
+  std::vector<char> dirty_;             // per interval: lines changed since the last pass
+  std::vector<std::size_t> dirty_list_;
+  std::vector<char> k_changed_;  // per grid point: K_i changed in this pass
+  std::vector<Passed> passed_;   // per interval
   std::vector<Line> lower_, upper_;
   bool end_law_[2] = {false, false};
   double end_cap_[2] = {kInf, kInf};

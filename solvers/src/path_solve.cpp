@@ -103,10 +103,28 @@ int first_violation(const std::vector<WaypointMargins>& m, const PathProblemOpti
   return -1;
 }
 
-int first_singular(const std::vector<WaypointMargins>& m, double threshold, std::string& why) {
+int first_singular(const std::vector<WaypointMargins>& m, const std::vector<JointVector>& q,
+                   double threshold, std::string& why) {
   if (!(threshold > 0.0)) return -1;
   for (std::size_t k = 0; k < m.size(); ++k) {
     const WaypointMargins& w = m[k];
+    // Between two waypoints on either side of a singularity the controller's straight-line
+    // motion passes through it (joints 4 and 6, or the elbow, would have to turn without bound),
+    // however far both waypoints are from it: a sign change of sin q5 / sin q3 is a crossing.
+    if (k > 0 && k < q.size()) {
+      for (const int j : {4, 2}) {
+        const double a = std::sin(q[k - 1][j]);
+        const double b = std::sin(q[k][j]);
+        if (a * b < 0.0) {
+          why = "waypoints ";
+          why.append(std::to_string(k - 1)).append("-").append(std::to_string(k)).append(": ");
+          why.append(j == 4 ? "the wrist passes through its singularity between them (sin q5 "
+                            : "the elbow passes through its singularity between them (sin q3 ");
+          why.append("from ").append(num(a)).append(" to ").append(num(b)).append(")");
+          return static_cast<int>(k);
+        }
+      }
+    }
     const char* which = nullptr;
     double v = 0.0;
     if (w.wrist < threshold) {
@@ -290,7 +308,7 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
     out.message = why + " after the solver reported success (" + r.message + ")";
     return out;
   }
-  const int sing = first_singular(out.margins, o.singular_threshold, why);
+  const int sing = first_singular(out.margins, out.q, o.singular_threshold, why);
   if (sing >= 0) {
     out.status = PathSolveStatus::kSingular;
     out.failed = sing;
