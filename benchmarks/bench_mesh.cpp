@@ -18,8 +18,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "../core/src/mesh_internal.hpp"  // the weld phase alone (VertexWelder)
@@ -177,7 +179,9 @@ void BM_LoadWeldNormalsIndex1M(benchmark::State& state) {
       state.SkipWithError("torus did not load as a closed 1M-triangle mesh");
       break;
     }
-    const urcam::MeshClosestPointIndex index(r.mesh);
+    // The mesh is handed over (shared), as `urcam surface` and the collision scene do.
+    const urcam::MeshClosestPointIndex index(
+        std::make_shared<const urcam::TriangleMesh>(std::move(r.mesh)));
     benchmark::DoNotOptimize(index.triangle_count());
   }
   state.counters["triangles"] = 1e6;

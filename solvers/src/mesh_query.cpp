@@ -18,6 +18,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <fcl/fcl.h>
@@ -118,18 +119,21 @@ class ClosestTriangleNode final : public fcl::detail::DistanceTraversalNodeBase<
 }  // namespace
 
 struct MeshClosestPointIndex::Impl {
-  // A copy of the geometry: the fitter, the leaf test and the answer read it.
-  TriangleMesh mesh;
+  // The geometry, shared (or a private copy): the fitter, the leaf test and the answer read it.
+  std::shared_ptr<const TriangleMesh> mesh;
   Tree tree;
 };
 
 MeshClosestPointIndex::MeshClosestPointIndex(const TriangleMesh& mesh)
+    : MeshClosestPointIndex(std::make_shared<const TriangleMesh>(mesh)) {}
+
+MeshClosestPointIndex::MeshClosestPointIndex(std::shared_ptr<const TriangleMesh> mesh)
     : impl_(std::make_unique<Impl>()) {
-  if (mesh.triangles().empty()) {
+  if (mesh == nullptr || mesh->triangles().empty()) {
     throw std::invalid_argument("expected a mesh with triangles, got none");
   }
-  impl_->mesh = mesh;
-  const TriangleMesh& m = impl_->mesh;
+  impl_->mesh = std::move(mesh);
+  const TriangleMesh& m = *impl_->mesh;
   const auto& V = m.vertices();
   const auto& F = m.triangles();
   std::vector<Vector3> centroid_sums(F.size());
@@ -157,18 +161,20 @@ MeshClosestPointIndex::~MeshClosestPointIndex() = default;
 MeshClosestPointIndex::MeshClosestPointIndex(MeshClosestPointIndex&&) noexcept = default;
 MeshClosestPointIndex& MeshClosestPointIndex::operator=(MeshClosestPointIndex&&) noexcept = default;
 
-std::size_t MeshClosestPointIndex::triangle_count() const { return impl_->mesh.triangles().size(); }
+std::size_t MeshClosestPointIndex::triangle_count() const {
+  return impl_->mesh->triangles().size();
+}
 
 MeshClosestPoint MeshClosestPointIndex::closest_point(const Vector3& p_P) const {
   if (!p_P.allFinite()) throw std::invalid_argument("expected a finite query point, got NaN/Inf");
-  ClosestTriangleNode node(impl_->tree, impl_->mesh, p_P);
+  ClosestTriangleNode node(impl_->tree, *impl_->mesh, p_P);
   fcl::detail::distance(&node, nullptr, 2);
   if (!std::isfinite(node.best_distance())) {
     throw std::logic_error("the FCL traversal visited no triangle for a closest-point query");
   }
   MeshClosestPoint r;
   r.point = node.best();
-  r.p_P = surface_position(impl_->mesh, r.point);
+  r.p_P = surface_position(*impl_->mesh, r.point);
   r.distance = (p_P - r.p_P).norm();
   return r;
 }

@@ -1,7 +1,8 @@
 #pragma once
 /// @file
 /// Closest-point queries on a triangle mesh through a bounding-volume hierarchy (FCL's
-/// BVHModel<OBBRSS>; no FCL type is in this header). Used to snap picked points onto a part
+/// BVHModel<AABB> with urcam's fitter, splitter and exact leaf test; no FCL type is in this
+/// header). Used to snap picked points onto a part
 /// before `urcam::find_surface_path` (core), which takes picks already on the surface.
 ///
 /// Frame and units: the mesh's part frame P, metres.
@@ -23,14 +24,17 @@ struct MeshClosestPoint {
   double distance = 0.0;          ///< |query − p_P| (m)
 };
 
-/// An immutable closest-point index over a `TriangleMesh` (a copy of its vertices and triangles
-/// is kept, so the mesh need not outlive it). Built in O(n log n); each query is O(log n)
-/// typically. Queries are const and safe to run from several threads at once.
+/// An immutable closest-point index over a `TriangleMesh` (it keeps the mesh alive: shared, or
+/// a private copy). Built in O(n log n); each query is O(log n) typically. Queries are const and
+/// safe to run from several threads at once.
 class MeshClosestPointIndex {
  public:
-  /// Builds the hierarchy. Throws std::invalid_argument "expected a mesh with triangles, got
-  /// none" for an empty mesh.
+  /// Builds the hierarchy over a copy of `mesh`. Throws std::invalid_argument "expected a mesh
+  /// with triangles, got none" for an empty mesh.
   explicit MeshClosestPointIndex(const TriangleMesh& mesh);
+  /// Builds the hierarchy over a shared mesh (no copy: ~0.1 s less for a million triangles).
+  /// Throws as above for a null or empty mesh.
+  explicit MeshClosestPointIndex(std::shared_ptr<const TriangleMesh> mesh);
   ~MeshClosestPointIndex();
   MeshClosestPointIndex(MeshClosestPointIndex&&) noexcept;
   MeshClosestPointIndex& operator=(MeshClosestPointIndex&&) noexcept;
