@@ -290,6 +290,9 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
   so.max_iterations = jerk.max_iterations;
   so.hessian = HessianMode::kExact;
   so.string_options["mu_strategy"] = "adaptive";
+  // MUMPS with approximate minimum degree: 6.5 s instead of 10.5 s on the anchor (N = 2400,
+  // 56 894 rows of 2-3 entries each, so the KKT system is ~116 000 wide with the slacks).
+  so.int_options["mumps_pivot_order"] = 0;
   const std::unique_ptr<NlpSolver> ipopt = make_solver("ipopt");
   const SolveResult sr = ipopt->solve(problem, so);
   out.solve_status = sr.status;
