@@ -4,7 +4,8 @@
 // helix round a cylinder (0.1 m pen), both at 0.05 m/s with 0.1 mm position and 1 deg tilt
 // tolerance, free-Z 0, Ipopt with the exact Hessian (plus N = 100 with L-BFGS).
 //
-// Counters (means over the benchmark's iterations): stage1_ms, stage2_ms, iterations (Ipopt),
+// Counters (means over the benchmark's iterations): stage1_ms, stage2_ms, iterations (Ipopt,
+// summed over NLP rounds), rounds and step_rows (PathSolveStatistics::nlp_rounds / step_rows),
 // peak_MiB (high-water RSS of the process while the case ran, reset before it: see
 // reset_peak_rss) and delta_MiB (that peak minus the RSS when the case started).
 //
@@ -47,6 +48,8 @@ void BM_SolvePath(benchmark::State& state) {
   double stage1 = 0.0;
   double stage2 = 0.0;
   double iterations = 0.0;
+  double rounds = 0.0;
+  double step_rows = 0.0;
   for (auto _ : state) {
     const urcam::solvers::PathSolveResult r = urcam::solvers::solve_path(urcam::bench::ur5(), X, o);
     if (!r.ok()) {
@@ -56,6 +59,8 @@ void BM_SolvePath(benchmark::State& state) {
     stage1 += r.statistics.stage1_seconds;
     stage2 += r.statistics.stage2_seconds;
     iterations += r.statistics.iterations;
+    rounds += r.statistics.nlp_rounds;
+    step_rows += r.statistics.step_rows;
     benchmark::DoNotOptimize(r.q.data());
   }
   const double peak = urcam::bench::peak_rss_mib();
@@ -63,6 +68,9 @@ void BM_SolvePath(benchmark::State& state) {
   state.counters["stage1_ms"] = C(1e3 * stage1, C::kAvgIterations);
   state.counters["stage2_ms"] = C(1e3 * stage2, C::kAvgIterations);
   state.counters["iterations"] = C(iterations, C::kAvgIterations);
+  // NLP solves (more than 1 when left-out step rows had to be added) and step rows held.
+  state.counters["rounds"] = C(rounds, C::kAvgIterations);
+  state.counters["step_rows"] = C(step_rows, C::kAvgIterations);
   state.counters["peak_MiB"] = peak;
   state.counters["delta_MiB"] = peak - rss0;
 }

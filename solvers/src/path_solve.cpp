@@ -223,6 +223,12 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
     // rows, which costs 60 instead of 18 iterations on the helix benchmark at N = 2400 (with
     // inertia corrections); the warm start never needs a large barrier.
     so.number_options["mu_max"] = 1e-5;
+    // ... and may drop it to 1e-11 after a few iterations, before the iterates settle: a long
+    // step then leaves the feasible region and the recovery takes 30+ iterations (49 instead of
+    // 20 on the 10 000-waypoint helix). A floor a hundredth of the tolerance is enough to
+    // converge (at the tolerance itself Ipopt cannot finish: 94-111 iterations; at a tenth the
+    // wall-seam clearance case stops with a too small search direction).
+    so.number_options["mu_min"] = 0.01 * o.tolerance;
     // MUMPS: approximate minimum degree keeps the banded KKT system's fronts small (2.8x
     // faster than the default ordering at N = 1000); a 100 % workspace margin instead of 1000 %
     // saves clearing memory that is never used (MUMPS grows it itself when short).
