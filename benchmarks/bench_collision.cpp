@@ -5,11 +5,12 @@
 //     to a 100 000-triangle torus, per query (CollisionQuery::pair_distance, no cutoff), the tool
 //     pointing down with its end CLEARANCE_MM above the torus (5, 50, 500 mm), 200 poses round
 //     the ring. Target: <= 20 us.
-// (b) BM_WholeCellQuery/BVH: the whole UR5 cell (7 link meshes, the cylinder tool, a table, the
-//     torus) per waypoint with `query` (exact minimum margin and its pair: what stage 1 and the
-//     report ask), BVH 0 OBBRSS, 1 RSS, 2 kIOS; BM_SolverHook: `evaluate` with the solver's
-//     activation distance (margin 5 mm + 20 mm), what stage 2 asks at every NLP point. Waypoints:
-//     200 downward poses 5-25 mm above the torus. Target: <= 100 us.
+// (b) BM_WholeCellQuery/BVH: the whole UR5 cell (7 links as the convex hulls of their meshes,
+//     the cylinder tool, a table, the torus) per waypoint with `query` (minimum margin and its
+//     pair: what stage 1 and the report ask), BVH 0 OBBRSS, 1 RSS, 2 kIOS; BM_SolverHook:
+//     `evaluate` with the solver's activation distance (margin 5 mm + 20 mm), what stage 2 asks
+//     at every NLP point. Waypoints: 200 downward poses 5-25 mm above the torus. Target: <= 100
+//     us. *LinkMeshes: the same with the exact link meshes (LinkGeometry::kMesh).
 // (c) BM_SolvePath/COLLISIONS: solve_path (stage 1 + Ipopt, exact Hessian) of a 2 400-waypoint
 //     Lissajous drawing over a 100 000-triangle wavy plate, the cylinder tool pointing down with
 //     its end 10-50 mm above the plate, 5 mm margin; COLLISIONS 0 off, 1 on (the whole UR5 cell,
@@ -180,12 +181,14 @@ struct Cell {
 /// The torus's top ring (radius 0.15 m, z = 0) round (0.45, 0.15) in Base; `waypoints` 200
 /// downward TCP poses round the ring whose tool end is `clearance(k)` above the torus.
 template <typename Clearance>
-Cell torus_cell(const RobotModel& robot, int tool, int bvh, bool with_table, Clearance clearance) {
+Cell torus_cell(const RobotModel& robot, int tool, int bvh, bool with_table, Clearance clearance,
+                solvers::LinkGeometry links = solvers::LinkGeometry::kHull) {
   Cell c;
   const auto& part = torus100k();
   solvers::CollisionSceneSpec spec;
   spec.tool = tool_spec(tool);
   spec.bvh = static_cast<solvers::BvhKind>(bvh);
+  spec.link_geometry = links;
   spec.margin = kMargin;
   const Vector3 centre(0.45, 0.15, 0.0);
   spec.part = part;
@@ -241,10 +244,10 @@ void BM_ToolVsPart(benchmark::State& state) {
 
 double low_clearance(int k) { return 0.005 + 0.02 * (k % 2); }
 
-// (b) Argument: BVH type (0 OBBRSS, 1 RSS, 2 kIOS).
-void BM_WholeCellQuery(benchmark::State& state) {
+// (b) Argument: BVH type (0 OBBRSS, 1 RSS, 2 kIOS). Links: their convex hulls (the default).
+void whole_cell_query(benchmark::State& state, solvers::LinkGeometry links) {
   const Cell cell =
-      torus_cell(ur5(), kCylinder, static_cast<int>(state.range(0)), true, low_clearance);
+      torus_cell(ur5(), kCylinder, static_cast<int>(state.range(0)), true, low_clearance, links);
   solvers::CollisionQuery q(cell.scene);
   std::size_t i = 0;
   double sink = 0.0;
@@ -255,10 +258,17 @@ void BM_WholeCellQuery(benchmark::State& state) {
   benchmark::DoNotOptimize(sink);
   report(state, cell);
 }
+void BM_WholeCellQuery(benchmark::State& state) {
+  whole_cell_query(state, solvers::LinkGeometry::kHull);
+}
+/// The same with the exact link meshes (LinkGeometry::kMesh).
+void BM_WholeCellQueryLinkMeshes(benchmark::State& state) {
+  whole_cell_query(state, solvers::LinkGeometry::kMesh);
+}
 
 // (b) The stage-2 query: every pair within margin + 20 mm, with gradients.
-void BM_SolverHook(benchmark::State& state) {
-  const Cell cell = torus_cell(ur5(), kCylinder, 0, true, low_clearance);
+void solver_hook(benchmark::State& state, solvers::LinkGeometry links) {
+  const Cell cell = torus_cell(ur5(), kCylinder, 0, true, low_clearance, links);
   solvers::CollisionQuery q(cell.scene);
   std::vector<ClearanceWitness> out;
   out.reserve(64);
@@ -272,6 +282,10 @@ void BM_SolverHook(benchmark::State& state) {
   }
   state.counters["witnesses"] = benchmark::Counter(witnesses, benchmark::Counter::kAvgIterations);
   report(state, cell);
+}
+void BM_SolverHook(benchmark::State& state) { solver_hook(state, solvers::LinkGeometry::kHull); }
+void BM_SolverHookLinkMeshes(benchmark::State& state) {
+  solver_hook(state, solvers::LinkGeometry::kMesh);
 }
 
 void BM_WholeCellQueryPlate(benchmark::State& state) {
@@ -398,7 +412,9 @@ BENCHMARK(BM_ToolVsPart)
     ->ArgsProduct({{kCylinder, kTorchCone}, {5, 50, 500}})
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_WholeCellQuery)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_WholeCellQueryLinkMeshes)->Arg(0)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SolverHook)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SolverHookLinkMeshes)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_WholeCellQueryPlate)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SegmentCheck)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SolvePath)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);

@@ -7,7 +7,7 @@ packages=(
   libeigen3-dev
   coinor-libipopt-dev
   libnlopt-cxx-dev
-  libfcl-dev libccd-dev
+  libfcl-dev libccd-dev libqhull-dev
   liburdfdom-dev liburdfdom-headers-dev libconsole-bridge-dev
   libopencv-imgproc-dev libopencv-imgcodecs-dev
   libyaml-cpp-dev

@@ -6,6 +6,8 @@ find_package(NLopt REQUIRED)
 # FCL 0.7 (libfcl-dev) for collision and closest-point queries; its templated types stay out of
 # the public headers.
 find_package(fcl REQUIRED)
+# qhull (libqhull-dev, reentrant C API libqhull_r): convex hulls of the robot link meshes.
+pkg_check_modules(QHULL REQUIRED IMPORTED_TARGET qhull_r)
 # nlohmann-json (header only) writes the plan report.
 find_package(nlohmann_json 3 REQUIRED)
 
@@ -34,7 +36,7 @@ target_include_directories(urcam_solvers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(urcam_solvers PUBLIC Eigen3::Eigen urcam::core PRIVATE PkgConfig::IPOPT NLopt::nlopt fcl
-  nlohmann_json::nlohmann_json)
+  PkgConfig::QHULL nlohmann_json::nlohmann_json)
 urcam_set_warnings(urcam_solvers)
 
 install(TARGETS urcam_solvers EXPORT urcamTargets

@@ -207,6 +207,7 @@ TEST(CollideCli, BadInputNamesTheFlagValueOrFile) {
       {{"--allow", "tool"}, {"--allow", "A:B"}},
       {{"--margin", "-1mm"}, {"--margin"}},
       {{"--part-units", "furlong", "--part", "x.stl"}, {"--part-units", "furlong"}},
+      {{"--link-geometry", "convex"}, {"--link-geometry: expected hull or mesh, got 'convex'"}},
   };
   for (const Case& c : cases) {
     std::vector<std::string> args = {"collide", traj.string(), "--robot", "ur5"};
@@ -222,6 +223,34 @@ TEST(CollideCli, BadInputNamesTheFlagValueOrFile) {
   const auto r = run_urcam({"collide", poses.string(), "--robot", "ur5"});
   EXPECT_EQ(r.exit_code, 2) << describe(r);
   EXPECT_NE(r.err.find("waypoint 1 has no joints"), std::string::npos) << r.err;
+}
+
+TEST(CollideCli, LinkHullsAreConservativeAgainstTheLinkMeshes) {
+  // Self-clearance of the bare arm at three configurations: with the links as their convex hulls
+  // (default) every clearance is at most the exact one of the meshes, and within the sum of the
+  // two links' hull deviations (< 80 mm for the UR5's links, docs/collision.md).
+  TempFiles files;
+  const auto traj = files.make("traj.csv", csv_of({kQ1, kQ2, kQ3}));
+  auto clearances = [&](const std::string& mode) {
+    const auto r = run_urcam({"collide", traj.string(), "--robot", "ur5", "--link-geometry", mode,
+                              "--no-segments", "--json"});
+    EXPECT_EQ(r.exit_code, 0) << describe(r);
+    const nlohmann::json j = nlohmann::json::parse(r.out);  // kept: the loop refers into it
+    std::vector<double> c;
+    for (const auto& w : j["waypoints"]) {
+      c.push_back(w["clearance_m"].get<double>());
+    }
+    return c;
+  };
+  const std::vector<double> hull = clearances("hull");
+  const std::vector<double> mesh = clearances("mesh");
+  ASSERT_EQ(hull.size(), 3u);
+  ASSERT_EQ(mesh.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_LE(hull[k], mesh[k] + 1e-6) << k;
+    EXPECT_GT(hull[k], mesh[k] - 0.08) << k;
+    EXPECT_GT(hull[k], 0.0) << k;
+  }
 }
 
 TEST(CollideCli, SameInputGivesByteIdenticalOutput) {

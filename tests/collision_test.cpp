@@ -269,6 +269,207 @@ TEST(Collision, Ur5AtZeroAgainstABoxAboveTheHighestLinkVertex) {
   }
 }
 
+// --- Link hulls -------------------------------------------------------------------------------
+
+/// Closest point of triangle abc to p (Ericson, Real-Time Collision Detection, 5.1.5).
+Vector3 closest_on_triangle(const Vector3& p, const Vector3& a, const Vector3& b,
+                            const Vector3& c) {
+  const Vector3 ab = b - a;
+  const Vector3 ac = c - a;
+  const Vector3 ap = p - a;
+  const double d1 = ab.dot(ap);
+  const double d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Vector3 bp = p - b;
+  const double d3 = ab.dot(bp);
+  const double d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
+  const Vector3 cp = p - c;
+  const double d5 = ab.dot(cp);
+  const double d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  }
+  const double denom = 1.0 / (va + vb + vc);
+  return a + ab * (vb * denom) + ac * (vc * denom);
+}
+
+/// The UR5 link meshes in their body frames (as the scene reads them), by link name.
+std::vector<std::pair<std::string, TriangleMesh>> ur5_link_meshes() {
+  std::vector<std::pair<std::string, TriangleMesh>> out;
+  for (const LinkCollision& link : ur5().collision()) {
+    for (const CollisionShape& s : link.shapes) {
+      MeshLoadOptions o;
+      o.units = LengthUnit::kMetre;
+      const MeshLoadResult m = load_stl(s.mesh_file, o);
+      EXPECT_TRUE(m.ok()) << m.message;
+      std::vector<Vector3> v;
+      for (const Vector3& x : m.mesh.vertices()) v.push_back(s.X_FS * x.cwiseProduct(s.mesh_scale));
+      MeshBuildOptions bo;
+      bo.weld_tolerance = 0.0;
+      out.emplace_back(link.link, build_triangle_mesh(std::move(v), m.mesh.triangles(), bo).mesh);
+    }
+  }
+  return out;
+}
+
+/// Upper bound on the one-sided Hausdorff distance from the surface of `hull` to the surface of
+/// `mesh` (m): the largest distance of a sample on the hull's triangles (every hull point lies
+/// within `spacing` of one) to the mesh, brute force over the mesh triangles, plus `spacing`.
+double hull_deviation(const TriangleMesh& hull, const TriangleMesh& mesh, double spacing) {
+  const auto& hv = hull.vertices();
+  const auto& mv = mesh.vertices();
+  double worst = 0.0;
+  for (const Triangle& t : hull.triangles()) {
+    const Vector3& a = hv[t[0]];
+    const Vector3& b = hv[t[1]];
+    const Vector3& c = hv[t[2]];
+    const double edge = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    const int n = std::max(1, static_cast<int>(std::ceil(edge / spacing)));
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; i + j <= n; ++j) {
+        const Vector3 p = a + (b - a) * (static_cast<double>(i) / n) +
+                          (c - a) * (static_cast<double>(j) / n);
+        double d = 1e9;
+        for (const Triangle& u : mesh.triangles()) {
+          d = std::min(d, (p - closest_on_triangle(p, mv[u[0]], mv[u[1]], mv[u[2]])).norm());
+        }
+        worst = std::max(worst, d);
+      }
+    }
+  }
+  return worst + spacing;
+}
+
+TEST(Collision, Ur5LinkHullsContainTheirMeshesAndUseOnlyTheirVertices) {
+  const auto scene = CollisionScene::build(ur5(), {});
+  const auto meshes = ur5_link_meshes();
+  ASSERT_EQ(meshes.size(), 7U);
+  int checked = 0;
+  for (int b = 0; b < static_cast<int>(scene->bodies().size()); ++b) {
+    const std::string& name = scene->bodies()[b].name;
+    const auto it = std::find_if(meshes.begin(), meshes.end(),
+                                 [&](const auto& m) { return m.first == name; });
+    ASSERT_NE(it, meshes.end()) << name;
+    const TriangleMesh& mesh = it->second;
+    const std::vector<TriangleMesh> hulls = scene->hulls(b);
+    ASSERT_EQ(hulls.size(), 1U) << name;
+    const TriangleMesh& hull = hulls[0];
+    EXPECT_GE(hull.vertices().size(), 4U);
+    EXPECT_LT(hull.vertices().size(), mesh.vertices().size()) << name;
+    EXPECT_EQ(scene->bodies()[b].triangles, hull.triangles().size()) << name;
+    // Every hull vertex is a mesh vertex.
+    for (const Vector3& h : hull.vertices()) {
+      double d = 1e9;
+      for (const Vector3& v : mesh.vertices()) d = std::min(d, (h - v).norm());
+      EXPECT_LT(d, 1e-12) << name;
+    }
+    // Every mesh vertex is inside (or on) every face plane of the hull, faces outward.
+    double outside = -1e9;
+    for (const Triangle& t : hull.triangles()) {
+      const Vector3& a = hull.vertices()[t[0]];
+      const Vector3 n =
+          (hull.vertices()[t[1]] - a).cross(hull.vertices()[t[2]] - a).normalized();
+      for (const Vector3& v : mesh.vertices()) outside = std::max(outside, n.dot(v - a));
+    }
+    EXPECT_LT(outside, 1e-9) << name;
+    EXPECT_GT(outside, -1e-9) << name;  // some vertex lies on a face
+    // The hull is closed and holds the (closed) mesh.
+    EXPECT_TRUE(hull.closed()) << name;
+    if (mesh.closed()) {
+      EXPECT_GE(hull.volume(), mesh.volume()) << name;
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 7);
+  // Mesh mode has no hulls.
+  CollisionSceneSpec mesh_spec;
+  mesh_spec.link_geometry = solvers::LinkGeometry::kMesh;
+  const auto mesh_scene = CollisionScene::build(ur5(), mesh_spec);
+  for (int b = 0; b < static_cast<int>(mesh_scene->bodies().size()); ++b) {
+    EXPECT_TRUE(mesh_scene->hulls(b).empty());
+  }
+  EXPECT_THROW((void)scene->hulls(99), std::out_of_range);
+}
+
+TEST(Collision, HullDistancesAreConservativeAndWithinTheHullDeviation) {
+  // Independent truth: the mesh distances (LinkGeometry::kMesh, FCL's exact mesh traversal) and
+  // the hulls' deviation from the meshes (brute-force sampling, above). For disjoint hulls
+  //   d_hull ≤ d_mesh ≤ d_hull + H_a + H_b,
+  // H the largest distance of a hull surface point from its mesh (0 for primitives).
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_cylinder(0.02, 0.1)};
+  spec.table_z = -0.1;
+  spec.obstacles.push_back({"wall", obstacle_box(Vector3(0.55, 0, 0.3), Vector3(0.1, 2, 2))});
+  const auto hull_scene = CollisionScene::build(ur5(), spec);
+  spec.link_geometry = solvers::LinkGeometry::kMesh;
+  const auto mesh_scene = CollisionScene::build(ur5(), spec);
+  ASSERT_EQ(hull_scene->pairs(), mesh_scene->pairs());
+  const auto meshes = ur5_link_meshes();
+  std::vector<double> deviation(hull_scene->bodies().size(), 0.0);
+  for (int b = 0; b < static_cast<int>(hull_scene->bodies().size()); ++b) {
+    const auto hulls = hull_scene->hulls(b);
+    if (hulls.empty()) continue;
+    for (const auto& [name, mesh] : meshes) {
+      if (name == hull_scene->bodies()[b].name) {
+        deviation[b] = hull_deviation(hulls[0], mesh, 0.01);
+      }
+    }
+    EXPECT_GT(deviation[b], 0.01) << hull_scene->bodies()[b].name;  // the meshes are not convex
+    EXPECT_LT(deviation[b], 0.1) << hull_scene->bodies()[b].name;
+  }
+  CollisionQuery hq(hull_scene);
+  CollisionQuery mq(mesh_scene);
+  std::mt19937_64 rng(11);
+  int compared = 0;
+  int tighter = 0;
+  double worst_ratio = 0.0;
+  for (int k = 0; k < 12; ++k) {
+    const JointVector q = random_q(rng);
+    for (int i = 0; i < static_cast<int>(hull_scene->pairs().size()); ++i) {
+      const solvers::PairDistance h = hq.pair_distance(q, i);
+      const solvers::PairDistance m = mq.pair_distance(q, i);
+      ASSERT_TRUE(h.ok && h.exact && m.ok && m.exact) << h.message << m.message;
+      const auto [a, b] = hull_scene->pairs()[i];
+      // An overlap of the meshes is an overlap of the hulls. (Their depths are not compared:
+      // the hulls' is EPA's minimum translation, the meshes' FCL's per-triangle estimate.)
+      if (m.witness.distance <= 0.0) {
+        EXPECT_LE(h.witness.distance, 0.0) << h.witness.body_a << " vs " << h.witness.body_b;
+      } else {
+        // Where hull and mesh share the closest feature both are exact up to GJK's convergence,
+        // which can stop ~1e-7 m above the distance on faces parallel to each other (a link's
+        // flat bottom above the table).
+        EXPECT_LE(h.witness.distance, m.witness.distance + 1e-6)
+            << h.witness.body_a << " vs " << h.witness.body_b << " k " << k << " excess "
+            << h.witness.distance - m.witness.distance;
+      }
+      if (h.witness.distance > 0.0) {
+        const double slack = deviation[a] + deviation[b];
+        EXPECT_LE(m.witness.distance - h.witness.distance, slack)
+            << h.witness.body_a << " vs " << h.witness.body_b << " k " << k;
+        if (slack > 0.0) {
+          worst_ratio = std::max(worst_ratio, (m.witness.distance - h.witness.distance) / slack);
+        }
+      }
+      // Consistent witnesses: the points are distance apart (disjoint bodies).
+      if (h.witness.distance > 1e-6) {
+        EXPECT_NEAR((h.witness.p_B_a - h.witness.p_B_b).norm(), h.witness.distance, 1e-8);
+      }
+      tighter += m.witness.distance - h.witness.distance > 1e-4 ? 1 : 0;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 200);
+  EXPECT_GT(tighter, 0);  // the hulls do differ from the meshes somewhere
+  EXPECT_GT(worst_ratio, 0.0);
+}
+
 // --- Gradients -------------------------------------------------------------------------------
 
 TEST(Collision, GradientsMatchFiniteDifferencesForPrimitiveTools) {
@@ -293,21 +494,24 @@ TEST(Collision, GradientsMatchFiniteDifferencesForPrimitiveTools) {
 }
 
 TEST(Collision, GradientsMatchFiniteDifferencesForUr5LinkMeshes) {
-  // Links (meshes) against a box and the tool against the table, and self pairs; away from
-  // contact the distance is smooth where one vertex/face pair stays closest.
-  std::mt19937_64 rng(4);
-  int checked = 0;
-  double worst = 0.0;
-  for (int k = 0; k < 2; ++k) {
-    const JointVector q = random_q(rng);
-    CollisionSceneSpec spec;
-    spec.tool.shapes = {tool_cylinder(0.02, 0.1)};
-    spec.obstacles.push_back({"wall", obstacle_box(Vector3(1.3, 0, 0), Vector3(0.2, 4, 4))});
-    CollisionQuery query(CollisionScene::build(ur5(), spec));
-    worst = std::max(worst, worst_gradient_error(query, q, 5e-3, &checked));
+  // Links (meshes, and their hulls) against a box and the tool against the table, and self
+  // pairs; away from contact the distance is smooth where one vertex/face pair stays closest.
+  for (const auto geometry : {solvers::LinkGeometry::kMesh, solvers::LinkGeometry::kHull}) {
+    std::mt19937_64 rng(4);
+    int checked = 0;
+    double worst = 0.0;
+    for (int k = 0; k < 2; ++k) {
+      const JointVector q = random_q(rng);
+      CollisionSceneSpec spec;
+      spec.tool.shapes = {tool_cylinder(0.02, 0.1)};
+      spec.obstacles.push_back({"wall", obstacle_box(Vector3(1.3, 0, 0), Vector3(0.2, 4, 4))});
+      spec.link_geometry = geometry;
+      CollisionQuery query(CollisionScene::build(ur5(), spec));
+      worst = std::max(worst, worst_gradient_error(query, q, 5e-3, &checked));
+    }
+    EXPECT_GE(checked, 20);
+    EXPECT_LT(worst, 1e-4) << (geometry == solvers::LinkGeometry::kHull ? "hull" : "mesh");
   }
-  EXPECT_GE(checked, 20);
-  EXPECT_LT(worst, 1e-4);
 }
 
 TEST(Collision, GradientOfAPenetratingSphereRaisesItOutOfTheTable) {
@@ -331,8 +535,20 @@ TEST(Collision, GradientOfAPenetratingSphereRaisesItOutOfTheTable) {
 
 // --- Self-collision, tip allowance -------------------------------------------------------------
 
+void self_collision_case(const CollisionSceneSpec& spec);
+
 TEST(Collision, SelfCollisionAtAFoldedElbowNotAtZeroOrHome) {
-  CollisionQuery query(CollisionScene::build(ur5(), {}));
+  for (const auto geometry : {solvers::LinkGeometry::kMesh, solvers::LinkGeometry::kHull}) {
+    SCOPED_TRACE(geometry == solvers::LinkGeometry::kHull ? "hull" : "mesh");
+    CollisionSceneSpec spec;
+    spec.link_geometry = geometry;
+    self_collision_case(spec);
+  }
+}
+
+void self_collision_case(const CollisionSceneSpec& spec) {
+  const bool hull = spec.link_geometry == solvers::LinkGeometry::kHull;
+  CollisionQuery query(CollisionScene::build(ur5(), spec));
   const JointVector zero = JointVector::Zero();
   const JointVector home = (JointVector() << 0, -kPi / 2, 0, -kPi / 2, 0, 0).finished();
   const JointVector folded = (JointVector() << 0, -kPi / 2, 3.0, 0, 0, 0).finished();
@@ -345,8 +561,9 @@ TEST(Collision, SelfCollisionAtAFoldedElbowNotAtZeroOrHome) {
   EXPECT_TRUE(c.collision);
   // Folded by 3 rad at the elbow, the wrist lies on the upper arm (the deepest overlap) and the
   // forearm's far end dips into the shoulder: the worst pair is the deepest of all pairs, and
-  // every pair's own distance agrees in sign.
-  EXPECT_EQ(c.worst.body_a, "wrist_1_link");
+  // every pair's own distance agrees in sign. The meshes' depth is FCL's per-triangle estimate,
+  // the hulls' EPA's minimum translation: with hulls the deepest wrist link is wrist_2_link.
+  EXPECT_EQ(c.worst.body_a, hull ? "wrist_2_link" : "wrist_1_link");
   EXPECT_EQ(c.worst.body_b, "upper_arm_link");
   EXPECT_GT(c.penetration_depth, 0.01);
   EXPECT_NEAR(c.worst.distance, -c.penetration_depth, 1e-12);
@@ -369,7 +586,7 @@ TEST(Collision, SelfCollisionAtAFoldedElbowNotAtZeroOrHome) {
     EXPECT_GE(fa - fb, 2) << scene.bodies()[a].name << " vs " << scene.bodies()[b].name;
   }
   // Link-link pairs keep self_margin (default 0), not the global margin.
-  CollisionSceneSpec margins;
+  CollisionSceneSpec margins = spec;
   margins.margin = 0.05;
   {
     CollisionQuery mq(CollisionScene::build(ur5(), margins));
@@ -381,7 +598,7 @@ TEST(Collision, SelfCollisionAtAFoldedElbowNotAtZeroOrHome) {
     EXPECT_NEAR(mq.query(home).min_margin, query.query(home).min_margin - 0.05, 1e-12);
   }
   // Turning self-collision off leaves nothing to check on the bare arm.
-  CollisionSceneSpec off;
+  CollisionSceneSpec off = spec;
   off.self_collision = false;
   EXPECT_TRUE(CollisionScene::build(ur5(), off)->pairs().empty());
 }
@@ -519,6 +736,52 @@ TEST(Collision, SegmentOfTheFullUr5CellIsCertifiedWithFewEvaluations) {
   EXPECT_EQ(s.status, SegmentStatus::kClear) << s.message;
   EXPECT_GT(s.evaluations, 0);
   EXPECT_LT(s.evaluations, 5000);
+}
+
+TEST(Collision, SolverHookReusesBoundsOnlyWhereTheyProveTheFreshAnswer) {
+  // evaluate() keeps per-waypoint bounds and skips pairs whose bound less the motion bound is
+  // still above the activation. Truth: a new CollisionQuery per call (nothing cached). An
+  // NLP-like sequence: 5 passes over 40 waypoints along a sweep, each pass perturbed by less.
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_cylinder(0.015, 0.12)};
+  spec.table_z = -0.05;
+  spec.margin = 0.005;
+  const JointVector q0 = (JointVector() << -0.3, -1.3, 1.5, -1.7, -1.5708, 0.0).finished();
+  spec.part = box_mesh(Vector3(0.3, 0.3, 0.2));
+  const Isometry3 X_BT = ur5().forward(q0);
+  spec.X_BP = Eigen::Translation3d(X_BT.translation() - Vector3(0, 0, 0.12 + 0.1 + 0.015));
+  const auto scene = CollisionScene::build(ur5(), spec);
+  CollisionQuery cached(scene);
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double activation = 0.025;
+  int reported = 0;
+  int calls = 0;
+  for (int pass = 0; pass < 5; ++pass) {
+    const double step = 0.02 * std::pow(0.1, pass);
+    for (int k = 0; k < 40; ++k) {
+      JointVector q = q0;
+      q[0] += 0.4 * k / 39.0;
+      q[1] += 0.1 * std::sin(0.3 * k);
+      for (int j = 0; j < kNumJoints; ++j) q[j] += step * u(rng);
+      std::vector<ClearanceWitness> a;
+      std::vector<ClearanceWitness> b;
+      ASSERT_TRUE(cached.evaluate(q, activation, a));
+      CollisionQuery fresh(scene);
+      ASSERT_TRUE(fresh.evaluate(q, activation, b));
+      ASSERT_EQ(a.size(), b.size()) << "pass " << pass << " k " << k;
+      for (std::size_t i = 0; i < a.size(); ++i) {
+        EXPECT_EQ(a[i].body_a, b[i].body_a);
+        EXPECT_EQ(a[i].body_b, b[i].body_b);
+        EXPECT_NEAR(a[i].distance, b[i].distance, 1e-12);
+        EXPECT_LT((a[i].gradient_q - b[i].gradient_q).cwiseAbs().maxCoeff(), 1e-9);
+      }
+      reported += static_cast<int>(a.size());
+      ++calls;
+    }
+  }
+  EXPECT_EQ(calls, 200);
+  EXPECT_GT(reported, 200);  // the tool is near the part and the arm near itself
 }
 
 // --- Bad input, determinism ------------------------------------------------------------------

@@ -76,6 +76,9 @@ void add_collision_options(CLI::App* cmd, CollisionFlags& f) {
   cmd->add_flag("--no-self-collision", f.no_self_collision,
                 "Do not check robot links against each other");
   cmd->add_option("--bvh", f.bvh, "Mesh bounding volumes: obbrss (default), rss, kios");
+  cmd->add_option("--link-geometry", f.link_geometry,
+                  "Robot links as hull (default: the convex hull of each link's collision mesh; "
+                  "conservative, ~20x faster) or mesh (the meshes themselves: exact distances)");
 }
 
 bool collision_requested(const CollisionFlags& f) {
@@ -219,6 +222,13 @@ std::shared_ptr<const solvers::CollisionScene> build_collision_scene(const Robot
   spec.self_margin = parse_scalar("--self-margin", f.self_margin, Quantity::kLength);
   if (spec.self_margin < 0.0) {
     throw UsageError("--self-margin: expected a length >= 0, got '" + f.self_margin + "'");
+  }
+  if (f.link_geometry == "hull") {
+    spec.link_geometry = solvers::LinkGeometry::kHull;
+  } else if (f.link_geometry == "mesh") {
+    spec.link_geometry = solvers::LinkGeometry::kMesh;
+  } else {
+    throw UsageError("--link-geometry: expected hull or mesh, got '" + f.link_geometry + "'");
   }
   if (f.bvh == "obbrss") {
     spec.bvh = solvers::BvhKind::kObbRss;

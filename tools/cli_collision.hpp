@@ -31,6 +31,7 @@ struct CollisionFlags {
   std::string self_margin = "0";       ///< --self-margin LENGTH (link–link pairs)
   bool no_self_collision = false;      ///< --no-self-collision
   std::string bvh = "obbrss";          ///< --bvh obbrss|rss|kios
+  std::string link_geometry = "hull";  ///< --link-geometry hull|mesh
 };
 
 /// Adds the collision flags to `command`.

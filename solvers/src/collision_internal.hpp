@@ -18,6 +18,8 @@ namespace urcam::solvers {
 struct CollisionPiece {
   std::shared_ptr<const fcl::CollisionGeometryd> geometry;
   bool is_bvh = false;
+  /// An fcl::Convexd standing in for a link mesh (LinkGeometry::kHull).
+  bool hull = false;
   int body = -1;
   /// Pose of the geometry in its body frame (for the tool: already composed with X_L6T).
   Isometry3 X_FS = Isometry3::Identity();

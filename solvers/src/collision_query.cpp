@@ -83,6 +83,9 @@ class ShapeMeshDistance {
     Result best;
     best.distance = cutoff;
     best.outcome = Outcome::kBounded;
+    // kBounded: the smallest bound of what was pruned (≥ cutoff), a lower bound on the distance.
+    double pruned = kInf;
+    auto prune = [&](double bound) { pruned = std::min(pruned, bound); };
     const fcl::Vector3d* v = mesh.vertices;
     const fcl::Triangle* t = mesh.tri_indices;
     auto leaf = [&](int tri) -> bool {
@@ -97,6 +100,7 @@ class ShapeMeshDistance {
         best.outcome = std::isfinite(d) ? Outcome::kOverlap : Outcome::kError;
         return false;
       }
+      if (d >= best.distance) prune(d);
       if (d < best.distance) {
         best.outcome = Outcome::kExact;
         best.distance = d;
@@ -110,28 +114,46 @@ class ShapeMeshDistance {
       return true;
     };
     if (hint >= 0 && hint < mesh.num_tris) {
-      if (triangle_bound(v, t[hint]) < best.distance && !leaf(hint)) return best;
+      const double bh = triangle_bound(v, t[hint], best.distance);
+      if (bh < best.distance) {
+        if (!leaf(hint)) return best;
+      } else {
+        prune(bh);
+      }
     }
     stack_.clear();
     const fcl::BVNode<BV>& root = mesh.getBV(0);
-    const double lb_root = node_bound(root.bv);
-    if (lb_root < best.distance) stack_.push_back({0, lb_root});
+    const double lb_root = node_bound(root.bv, best.distance);
+    if (lb_root < best.distance) {
+      stack_.push_back({0, lb_root});
+    } else {
+      prune(lb_root);
+    }
     while (!stack_.empty()) {
       const Entry e = stack_.back();
       stack_.pop_back();
-      if (e.bound >= best.distance) continue;
+      if (e.bound >= best.distance) {
+        prune(e.bound);
+        continue;
+      }
       const fcl::BVNode<BV>& node = mesh.getBV(e.node);
       if (node.isLeaf()) {
         const int tri = node.primitiveId();
         if (tri == hint) continue;
-        if (triangle_bound(v, t[tri]) >= best.distance) continue;
+        const double bt = triangle_bound(v, t[tri], best.distance);
+        if (bt >= best.distance) {
+          prune(bt);
+          continue;
+        }
         if (!leaf(tri)) return best;
         continue;
       }
       const int c0 = node.leftChild();
       const int c1 = node.rightChild();
-      const double b0 = node_bound(mesh.getBV(c0).bv);
-      const double b1 = node_bound(mesh.getBV(c1).bv);
+      const double b0 = node_bound(mesh.getBV(c0).bv, best.distance);
+      const double b1 = node_bound(mesh.getBV(c1).bv, best.distance);
+      if (b0 >= best.distance) prune(b0);
+      if (b1 >= best.distance) prune(b1);
       // The nearer child is popped first, so the best distance drops early.
       if (b0 <= b1) {
         if (b1 < best.distance) stack_.push_back({c1, b1});
@@ -141,6 +163,7 @@ class ShapeMeshDistance {
         if (b1 < best.distance) stack_.push_back({c1, b1});
       }
     }
+    if (best.outcome == Outcome::kBounded) best.distance = std::max(cutoff, pruned);
     return best;
   }
 
@@ -173,11 +196,15 @@ class ShapeMeshDistance {
   }
 
   /// Lower bound on the distance from K to the oriented box (centre c, axes R, half extents e).
-  double box_bound(const Vector3& c, const Matrix3& R, const Vector3& e) const {
+  /// Stops as soon as the bound reaches `enough` (the best distance so far: the node is pruned
+  /// either way), before the costlier centre direction.
+  double box_bound(const Vector3& c, const Matrix3& R, const Vector3& e, double enough) const {
     double lb = -kInf;
-    for (int k = 0; k < n_dirs_; ++k) {
+    // The best pair's normal (last) prunes most, then the axis.
+    for (int k = n_dirs_ - 1; k >= 0; --k) {
       const double m = dirs_[k].dot(c) - (R.transpose() * dirs_[k]).cwiseAbs().dot(e);
       lb = std::max(lb, m - h_[k]);
+      if (lb >= enough) return lb;
     }
     Vector3 u = c - c_K_;
     const double len = u.norm();
@@ -188,26 +215,27 @@ class ShapeMeshDistance {
     return lb;
   }
 
-  double node_bound(const fcl::OBBRSSd& bv) const {
-    return box_bound(bv.obb.To, bv.obb.axis, bv.obb.extent);
+  double node_bound(const fcl::OBBRSSd& bv, double enough) const {
+    return box_bound(bv.obb.To, bv.obb.axis, bv.obb.extent, enough);
   }
-  double node_bound(const fcl::kIOSd& bv) const {
-    return box_bound(bv.obb.To, bv.obb.axis, bv.obb.extent);
+  double node_bound(const fcl::kIOSd& bv, double enough) const {
+    return box_bound(bv.obb.To, bv.obb.axis, bv.obb.extent, enough);
   }
-  double node_bound(const fcl::RSSd& bv) const {
+  double node_bound(const fcl::RSSd& bv, double enough) const {
     // The box around the rectangle swept by the sphere.
     const Vector3 e(0.5 * bv.l[0] + bv.r, 0.5 * bv.l[1] + bv.r, bv.r);
-    return box_bound(bv.center(), bv.axis, e);
+    return box_bound(bv.center(), bv.axis, e, enough);
   }
 
-  double triangle_bound(const fcl::Vector3d* v, const fcl::Triangle& f) const {
+  double triangle_bound(const fcl::Vector3d* v, const fcl::Triangle& f, double enough) const {
     const Vector3& a = v[f[0]];
     const Vector3& b = v[f[1]];
     const Vector3& c = v[f[2]];
     double lb = -kInf;
-    for (int k = 0; k < n_dirs_; ++k) {
+    for (int k = n_dirs_ - 1; k >= 0; --k) {
       const Vector3& n = dirs_[k];
       lb = std::max(lb, std::min({n.dot(a), n.dot(b), n.dot(c)}) - h_[k]);
+      if (lb >= enough) return lb;
     }
     Vector3 u = (a + b + c) / 3.0 - c_K_;
     const double len = u.norm();
@@ -292,7 +320,7 @@ struct FastPath {
 
 /// Distance of two pieces. With a finite `cutoff` (m, > 0) FCL starts from it as its best
 /// distance so far and prunes every subtree that cannot come closer: the answer is exact when
-/// below the cutoff, else `bounded` is set and the distance is only known to be ≥ cutoff.
+/// below the cutoff, else `bounded` is set and the returned distance is a lower bound ≥ cutoff.
 /// `fast` (may be null) runs mesh–primitive pairs through ShapeMeshDistance, `hint` (in/out)
 /// is the triangle that pair's last exact answer came from.
 PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const CollisionPiece& B,
@@ -313,7 +341,7 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
                           fast->solver, f)) {
     if (f.outcome == ShapeMeshDistance::Outcome::kBounded) {
       bounded = true;
-      r.distance = cutoff;
+      r.distance = f.distance;  // ≥ cutoff
       return r;
     }
     if (f.outcome == ShapeMeshDistance::Outcome::kExact) {
@@ -333,7 +361,10 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
   fcl::DistanceRequestd request(true, true, 0.0, 0.0, kGjkTolerance, kGjkSolver);
   fcl::DistanceResultd result;
   const bool use_cutoff = cutoff > 0.0 && cutoff < kInf;
-  if (use_cutoff) result.min_distance = cutoff;  // FCL's distance() does not reset the result
+  // A mesh traversal starts from the cutoff as its best distance (FCL's distance() does not
+  // reset the result) and prunes what cannot come closer; two primitives are one GJK either
+  // way, and their distance above the cutoff is kept as the (tighter) bound.
+  if (use_cutoff && P.is_bvh) result.min_distance = cutoff;
   fcl::distance(P.geometry.get(), X_P, Q.geometry.get(), X_Q, request, result);
   if (result.min_distance == std::numeric_limits<double>::max()) {
     r.ok = false;
@@ -341,7 +372,7 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
   }
   if (use_cutoff && result.min_distance >= cutoff) {
     bounded = true;
-    r.distance = cutoff;
+    r.distance = result.min_distance;  // ≥ cutoff
     return r;
   }
   Vector3 p_p = result.nearest_points[0];
@@ -416,6 +447,80 @@ struct CollisionQuery::State {
   std::vector<std::tuple<double, int, double>> order;  // (gap − required, pair, gap)
   unsigned current = 1;
   JointVector q = JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
+
+  /// evaluate()'s per-waypoint cache: at configuration q a lower bound on every pair's
+  /// distance (exact, or the bound that pruned it). At a nearby q' a pair whose bound less the
+  /// motion bound of its bodies from q to q' (as in the segment check) is still ≥ the activation
+  /// distance cannot be closer than the activation at q' and is skipped: the answer is the same
+  /// as without the cache. Entries are matched by configuration (the solver asks for the same
+  /// waypoints in the same order at every iterate), the next entry after the last one used first.
+  struct HookEntry {
+    JointVector q;
+    std::vector<double> bound;  // per pair (m)
+  };
+  std::vector<HookEntry> hook;
+  std::size_t hook_next = 0;
+  double hook_activation = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> hook_bound;  // scratch
+
+  /// The cache entry to start from at q; `fresh` is set when it holds no bounds yet. The
+  /// expected entry (after the last one used; at the end of the list: the first, a new pass) or
+  /// the last one used (the same waypoint again), the nearer; at the end of the list, when the
+  /// last one used is nearer than the first, a copy of it is appended instead (the next
+  /// waypoint of the first pass gets its own entry). Else the nearest within kHookRadius, else
+  /// a new entry.
+  HookEntry& hook_entry(const JointVector& q_new, bool& fresh) {
+    fresh = false;
+    auto dist = [&](std::size_t i) { return (hook[i].q - q_new).cwiseAbs().maxCoeff(); };
+    if (!hook.empty()) {
+      const std::size_t last = (hook_next + hook.size() - 1) % hook.size();
+      const bool at_end = hook_next >= hook.size();
+      const std::size_t guess = at_end ? 0 : hook_next;
+      const double d_last = dist(last);
+      const double d_guess = dist(guess);
+      if (std::min(d_guess, d_last) <= kHookRadius) {
+        if (d_guess < d_last || (!at_end && d_guess <= d_last)) {
+          hook_next = guess + 1;
+          return hook[guess];
+        }
+        if (!at_end || hook.size() >= kHookEntries) {
+          hook_next = last + 1;
+          return hook[last];
+        }
+        hook.push_back(hook[last]);  // its bounds hold at q_new less the motion from there
+        hook_next = hook.size();
+        return hook.back();
+      }
+      std::size_t best = hook.size();
+      double best_d = kHookRadius;
+      for (std::size_t i = 0; i < hook.size(); ++i) {
+        const double d = dist(i);
+        if (d <= best_d) {
+          best_d = d;
+          best = i;
+        }
+      }
+      if (best < hook.size()) {
+        hook_next = best + 1;
+        return hook[best];
+      }
+    }
+    fresh = true;
+    if (hook.size() < kHookEntries) {
+      hook.push_back({q_new, {}});
+      hook_next = hook.size();
+      return hook.back();
+    }
+    const std::size_t slot = hook_next % hook.size();
+    hook_next = slot + 1;
+    return hook[slot];
+  }
+
+  /// Configurations farther apart than this (rad, any joint) do not share a cache entry: the
+  /// motion bound would be too large to skip anything.
+  static constexpr double kHookRadius = 0.05;
+  /// Cache entries (waypoints) kept; then the oldest are recycled.
+  static constexpr std::size_t kHookEntries = 1 << 15;
 
   /// Sets the configuration (FK only; piece poses are updated lazily per body).
   void set_q(const JointVector& q_new) {
@@ -557,9 +662,28 @@ bool CollisionQuery::evaluate(const JointVector& q, double activation,
                               std::vector<ClearanceWitness>& out) {
   State& s = *state_;
   s.set_q(q);
+  if (!(activation == s.hook_activation)) {  // the bounds are only reused for one activation
+    s.hook.clear();
+    s.hook_next = 0;
+    s.hook_activation = activation;
+  }
+  const int n_pairs = static_cast<int>(s.scene->pair_info.size());
+  bool fresh = false;
+  State::HookEntry& entry = s.hook_entry(q, fresh);
+  const JointVector dq = q - entry.q;
+  s.hook_bound.assign(static_cast<std::size_t>(n_pairs), -kInf);
   bool all_ok = true;
   int evaluations = 0;
-  for (int p = 0; p < static_cast<int>(s.scene->pair_info.size()); ++p) {
+  for (int p = 0; p < n_pairs; ++p) {
+    const auto k = static_cast<std::size_t>(p);
+    if (!fresh) {
+      const CollisionPairInfo& pi = s.scene->pair_info[k];
+      const double moved = entry.bound[k] - s.motion(pi.a, dq) - s.motion(pi.b, dq);
+      if (moved >= activation) {  // still provably not within the activation distance
+        s.hook_bound[k] = moved;
+        continue;
+      }
+    }
     bool error = false;
     std::string message;
     const PieceResult r = s.pair_distance(p, activation, evaluations, error, message);
@@ -567,8 +691,11 @@ bool CollisionQuery::evaluate(const JointVector& q, double activation,
       all_ok = false;
       continue;
     }
+    s.hook_bound[k] = r.distance;
     if (r.distance < activation) out.push_back(s.witness(p, r));
   }
+  entry.q = q;
+  entry.bound.swap(s.hook_bound);
   return all_ok;
 }
 

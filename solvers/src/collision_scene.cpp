@@ -1,14 +1,23 @@
 // Building the immutable collision scene: robot links, tool (split at the tip allowance), part,
 // table, obstacles, and the list of checked pairs.
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <set>
+#include <stdexcept>
 #include <string>
 #include <utility>
 
 #include "collision_internal.hpp"
 #include "urcam/core/mesh.hpp"
+
+// qhull (reentrant C API) last: its headers define macros (True, False, FORALLfacets, ...).
+extern "C" {
+#include <libqhull_r/libqhull_r.h>
+}
 
 namespace urcam::solvers {
 namespace {
@@ -86,6 +95,77 @@ std::shared_ptr<fcl::CollisionGeometryd> make_frustum(double r0, double r1, doub
   return std::make_shared<fcl::Convexd>(vertices, n + 2, faces);
 }
 
+/// The convex hull of `points` as an FCL convex polytope (triangulated faces, outward), or
+/// null when it has no volume (fewer than 4 points, all on a plane): qhull ("Qt": merged
+/// coplanar facets, then triangulated). Every vertex is one of `points`; every point is inside
+/// or on the hull (qhull checks it to round-off). `error` receives qhull's message on failure.
+std::shared_ptr<fcl::Convexd> convex_hull(const std::vector<Vector3>& points, std::string& error) {
+  error.clear();
+  if (points.size() < 4) {
+    error = "fewer than 4 vertices";
+    return nullptr;
+  }
+  std::vector<coordT> coords;
+  coords.reserve(3 * points.size());
+  for (const Vector3& p : points) coords.insert(coords.end(), {p.x(), p.y(), p.z()});
+  char* text = nullptr;
+  std::size_t text_size = 0;
+  std::FILE* err = open_memstream(&text, &text_size);  // qhull's messages, never printed
+  if (err == nullptr) {  // qhull would write to stderr: keep the mesh instead
+    error = "cannot open a message stream for qhull";
+    return nullptr;
+  }
+  qhT storage;
+  qhT* qh = &storage;
+  qh_zero(qh, err);
+  char command[] = "qhull Qt";
+  const int code = qh_new_qhull(qh, 3, static_cast<int>(points.size()), coords.data(), False,
+                                command, nullptr, err);
+  auto vertices = std::make_shared<std::vector<Vector3>>();
+  auto faces = std::make_shared<std::vector<int>>();
+  int num_faces = 0;
+  if (code == 0) {
+    std::vector<int> index(points.size(), -1);
+    facetT* facet = nullptr;
+    vertexT* vertex = nullptr;
+    vertexT** vertexp = nullptr;
+    FORALLfacets {
+      std::array<int, 3> f{};
+      int k = 0;
+      FOREACHvertex_(facet->vertices) {
+        const int id = qh_pointid(qh, vertex->point);
+        if (k < 3 && id >= 0 && id < static_cast<int>(points.size())) {
+          if (index[id] < 0) {
+            index[id] = static_cast<int>(vertices->size());
+            vertices->push_back(points[id]);
+          }
+          f[k] = index[id];
+        }
+        ++k;
+      }
+      if (k != 3) continue;  // "Qt" makes every facet a triangle
+      // qhull's vertex order is counter-clockwise seen from outside when toporient is set.
+      if (!facet->toporient) std::swap(f[0], f[1]);
+      faces->insert(faces->end(), {3, f[0], f[1], f[2]});
+      ++num_faces;
+    }
+  }
+  int curlong = 0;
+  int totlong = 0;
+  qh_freeqhull(qh, !qh_ALL);
+  qh_memfreeshort(qh, &curlong, &totlong);
+  std::fclose(err);
+  if (text != nullptr) {
+    error.assign(text, text_size);
+    std::free(text);  // open_memstream allocates with malloc
+  }
+  if (code != 0 || num_faces < 4) {
+    if (error.empty()) error = "qhull exit code " + std::to_string(code);
+    return nullptr;
+  }
+  return std::make_shared<fcl::Convexd>(vertices, num_faces, faces);
+}
+
 struct BuiltShape {
   std::shared_ptr<fcl::CollisionGeometryd> geometry;
   bool is_bvh = false;
@@ -94,7 +174,9 @@ struct BuiltShape {
   std::size_t triangles = 0;
 };
 
-BuiltShape build_shape(const ShapeSpec& s, const std::string& body, BvhKind bvh) {
+/// `hull`: a mesh becomes its convex hull (robot links with LinkGeometry::kHull); a mesh without
+/// a 3-d hull (flat) stays a mesh.
+BuiltShape build_shape(const ShapeSpec& s, const std::string& body, BvhKind bvh, bool hull) {
   BuiltShape b;
   b.X_FS = s.X_FS;
   const double t = s.X_FS.translation().norm();
@@ -158,11 +240,20 @@ BuiltShape build_shape(const ShapeSpec& s, const std::string& body, BvhKind bvh)
         throw CollisionSceneError(shape_name(s, body) + ": expected a mesh with triangles, got " +
                                   "none");
       }
+      for (const Vector3& v : s.mesh->vertices())
+        b.radius = std::max(b.radius, (s.X_FS * v).norm());
+      if (hull) {
+        std::string error;
+        std::shared_ptr<fcl::Convexd> h = convex_hull(s.mesh->vertices(), error);
+        if (h) {
+          b.triangles = static_cast<std::size_t>(h->getFaceCount());
+          b.geometry = std::move(h);
+          break;
+        }
+      }
       b.geometry = make_bvh(bvh, s.mesh->vertices(), s.mesh->triangles());
       b.is_bvh = true;
       b.triangles = s.mesh->triangles().size();
-      for (const Vector3& v : s.mesh->vertices())
-        b.radius = std::max(b.radius, (s.X_FS * v).norm());
       break;
     }
   }
@@ -259,6 +350,32 @@ const std::vector<std::pair<int, int>>& CollisionScene::pairs() const { return i
 double CollisionScene::margin() const { return impl_->margin; }
 const KinematicChain& CollisionScene::chain() const { return impl_->chain; }
 
+std::vector<TriangleMesh> CollisionScene::hulls(int body) const {
+  if (body < 0 || body >= static_cast<int>(impl_->bodies.size())) {
+    throw std::out_of_range("hulls: expected a body index in [0, " +
+                            std::to_string(impl_->bodies.size()) + "), got " +
+                            std::to_string(body));
+  }
+  std::vector<TriangleMesh> out;
+  for (int i : impl_->bodies[static_cast<std::size_t>(body)].pieces) {
+    const CollisionPiece& p = impl_->pieces[static_cast<std::size_t>(i)];
+    if (!p.hull) continue;
+    const auto& c = static_cast<const fcl::Convexd&>(*p.geometry);
+    std::vector<Vector3> v;
+    for (const Vector3& x : c.getVertices()) v.push_back(p.X_FS * x);
+    std::vector<Triangle> t;
+    const std::vector<int>& f = c.getFaces();
+    for (std::size_t k = 0; k + 3 < f.size(); k += 4) {
+      t.push_back({static_cast<std::uint32_t>(f[k + 1]), static_cast<std::uint32_t>(f[k + 2]),
+                   static_cast<std::uint32_t>(f[k + 3])});
+    }
+    MeshBuildOptions o;
+    o.weld_tolerance = 0.0;
+    out.push_back(build_triangle_mesh(std::move(v), t, o).mesh);
+  }
+  return out;
+}
+
 std::shared_ptr<const CollisionScene> CollisionScene::build(const RobotModel& robot,
                                                             const CollisionSceneSpec& spec) {
   if (!(std::isfinite(spec.margin) && spec.margin >= 0.0)) {
@@ -280,7 +397,7 @@ std::shared_ptr<const CollisionScene> CollisionScene::build(const RobotModel& ro
 
   std::set<std::string> names;
   auto add_body = [&](const std::string& name, int frame, bool is_robot,
-                      const std::vector<ShapeSpec>& shapes) {
+                      const std::vector<ShapeSpec>& shapes, bool hull = false) {
     if (shapes.empty()) return;
     if (!names.insert(name).second) {
       throw CollisionSceneError("body '" + name + "': expected unique body names, got it twice");
@@ -291,10 +408,11 @@ std::shared_ptr<const CollisionScene> CollisionScene::build(const RobotModel& ro
     body.robot = is_robot;
     const int index = static_cast<int>(impl->bodies.size());
     for (const ShapeSpec& s : shapes) {
-      const BuiltShape b = build_shape(s, name, spec.bvh);
+      const BuiltShape b = build_shape(s, name, spec.bvh, hull);
       CollisionPiece p;
       p.geometry = b.geometry;
       p.is_bvh = b.is_bvh;
+      p.hull = hull && s.kind == ShapeSpec::Kind::kMesh && !b.is_bvh;
       p.body = index;
       p.X_FS = b.X_FS;
       const fcl::AABBd& box = b.geometry->aabb_local;
@@ -359,7 +477,7 @@ std::shared_ptr<const CollisionScene> CollisionScene::build(const RobotModel& ro
       }
       shapes.push_back(std::move(s));
     }
-    add_body(link.link, link.frame, true, shapes);
+    add_body(link.link, link.frame, true, shapes, spec.link_geometry == LinkGeometry::kHull);
   }
 
   // Tool, split at the tip allowance; its shapes move with L6: compose with X_L6T.

@@ -82,6 +82,17 @@ enum class BvhKind {
   kKios,    ///< kIOS
 };
 
+/// How robot links with mesh collision geometry (the UR5/UR5e meshes) are modelled.
+enum class LinkGeometry {
+  /// The convex hull of each link mesh (qhull, an FCL convex polytope: GJK/EPA, microseconds per
+  /// pair). The hull contains the mesh, so its distances are never larger than the mesh's
+  /// (conservative); they are smaller where the closest point falls into a concavity of the
+  /// housing. Default (see docs/collision.md "Numbers").
+  kHull,
+  /// The triangle mesh itself (a BVH): exact distances, FCL's mesh–mesh traversal (slow).
+  kMesh,
+};
+
 /// Everything in a cell besides the robot.
 struct CollisionSceneSpec {
   ToolSpec tool;
@@ -107,6 +118,9 @@ struct CollisionSceneSpec {
   /// Check non-adjacent robot links (and the tool) against each other. Default true.
   bool self_collision = true;
   BvhKind bvh = BvhKind::kObbRss;
+  /// Robot link meshes: their convex hulls (default) or the meshes. Primitive link shapes and
+  /// the tool, part and obstacle meshes are never replaced.
+  LinkGeometry link_geometry = LinkGeometry::kHull;
 };
 
 /// One body of the scene as seen from outside.
@@ -114,8 +128,9 @@ struct BodyInfo {
   std::string name;  ///< link name, "tool", "tool_tip", "part", "table" or the obstacle name
   /// Chain frame it moves with: −1 static (Base), 0..5 link frames L1..L6 (the tool: 5).
   int frame = -1;
-  int shapes = 0;             ///< FCL objects it consists of
-  std::size_t triangles = 0;  ///< triangles of its meshes
+  int shapes = 0;  ///< FCL objects it consists of
+  /// Triangles of its meshes (of its hulls' triangulated boundaries for hull links).
+  std::size_t triangles = 0;
   /// Bounding radius about its frame origin (m): no point of the body is farther.
   double radius = 0.0;
 };
@@ -145,6 +160,10 @@ class CollisionScene {
   [[nodiscard]] double margin() const;
   /// The robot's kinematic chain (a copy; the scene does not refer to the RobotModel).
   [[nodiscard]] const KinematicChain& chain() const;
+  /// The convex hulls that stand in for body `body`'s link meshes (LinkGeometry::kHull), one per
+  /// mesh, in the body's frame (`BodyInfo::frame`); empty for other bodies. Their vertices are
+  /// vertices of the meshes. Throws std::out_of_range for a bad index.
+  [[nodiscard]] std::vector<TriangleMesh> hulls(int body) const;
 
   struct Impl;
   /// Internal representation, for CollisionQuery.
@@ -229,7 +248,10 @@ class CollisionQuery final : public ClearanceEvaluator {
   /// Appends one witness per checked pair whose distance is below `activation` (m), body pairs
   /// reduced to their closest shape pair, with gradient_q = n·(J_b(p_b) − J_a(p_a)) from the
   /// witness points (n: unit normal from a to b). Returns false (and appends nothing for that
-  /// pair) when a pair cannot be evaluated. Deterministic order (scene pair order).
+  /// pair) when a pair cannot be evaluated. Deterministic order (scene pair order). Keeps lower
+  /// bounds on the pair distances at the configurations it was asked about and skips the pairs
+  /// they still prove farther than `activation` after the motion since (the answer is the one
+  /// without them; see docs/collision.md "Solver-hook cache").
   bool evaluate(const JointVector& q, double activation,
                 std::vector<ClearanceWitness>& out) override;
 
