@@ -14,7 +14,8 @@
 // (c) BM_SolvePath/COLLISIONS: solve_path (stage 1 + Ipopt, exact Hessian) of a 2 400-waypoint
 //     Lissajous drawing over a 100 000-triangle wavy plate, the cylinder tool pointing down with
 //     its end 10-50 mm above the plate, 5 mm margin; COLLISIONS 0 off, 1 on (the whole UR5 cell,
-//     stage 1 rejects colliding candidates, stage 2 keeps the margin). Target: on <= 2 x off;
+//     stage 1 rejects colliding candidates, stage 2 keeps the margin; link meshes, the default),
+//     2 on with the links as convex hulls. Target: on <= 2 x off;
 //     the ratio is the quotient of the two medians.
 // Also: BM_WholeCellQueryPlate (../shared/data/meshes/plate_round_tube_fillet_weld.stl) and
 // BM_SegmentCheck (conservative advancement between neighbouring waypoints).
@@ -362,12 +363,14 @@ std::vector<Isometry3> drawing_over_plate() {
   return X;
 }
 
-// Argument: collisions (0 off, 1 on).
+// Argument: collisions (0 off, 1 on with the link meshes (the default), 2 on with link hulls).
 void BM_SolvePath(benchmark::State& state) {
   const bool collisions = state.range(0) != 0;
   static const auto part = wavy_plate();
   const solvers::ToolSpec tool = tool_spec(kCylinder);
   solvers::CollisionSceneSpec spec;
+  spec.link_geometry =
+      state.range(0) == 2 ? solvers::LinkGeometry::kHull : solvers::LinkGeometry::kMesh;
   spec.tool = tool;
   spec.part = part;
   spec.X_BP.translation() = kPlateCentre;
@@ -387,7 +390,9 @@ void BM_SolvePath(benchmark::State& state) {
     o.problem.clearance = &query;
     o.problem.clearance_activation = kMargin + 0.02;  // as plan and `urcam solve`
   }
-  state.SetLabel(collisions ? "collisions on" : "collisions off");
+  state.SetLabel(!collisions ? "collisions off"
+                 : state.range(0) == 2 ? "collisions on, link hulls"
+                                       : "collisions on, link meshes");
   double stage1 = 0.0;
   double stage2 = 0.0;
   double iterations = 0.0;
@@ -417,7 +422,7 @@ BENCHMARK(BM_SolverHook)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SolverHookLinkMeshes)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_WholeCellQueryPlate)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SegmentCheck)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_SolvePath)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_SolvePath)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 

@@ -348,7 +348,9 @@ double hull_deviation(const TriangleMesh& hull, const TriangleMesh& mesh, double
 }
 
 TEST(Collision, Ur5LinkHullsContainTheirMeshesAndUseOnlyTheirVertices) {
-  const auto scene = CollisionScene::build(ur5(), {});
+  CollisionSceneSpec hull_spec;
+  hull_spec.link_geometry = solvers::LinkGeometry::kHull;
+  const auto scene = CollisionScene::build(ur5(), hull_spec);
   const auto meshes = ur5_link_meshes();
   ASSERT_EQ(meshes.size(), 7U);
   int checked = 0;
@@ -407,6 +409,7 @@ TEST(Collision, HullDistancesAreConservativeAndWithinTheHullDeviation) {
   spec.tool.shapes = {tool_cylinder(0.02, 0.1)};
   spec.table_z = -0.1;
   spec.obstacles.push_back({"wall", obstacle_box(Vector3(0.55, 0, 0.3), Vector3(0.1, 2, 2))});
+  spec.link_geometry = solvers::LinkGeometry::kHull;
   const auto hull_scene = CollisionScene::build(ur5(), spec);
   spec.link_geometry = solvers::LinkGeometry::kMesh;
   const auto mesh_scene = CollisionScene::build(ur5(), spec);

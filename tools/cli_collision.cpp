@@ -77,8 +77,9 @@ void add_collision_options(CLI::App* cmd, CollisionFlags& f) {
                 "Do not check robot links against each other");
   cmd->add_option("--bvh", f.bvh, "Mesh bounding volumes: obbrss (default), rss, kios");
   cmd->add_option("--link-geometry", f.link_geometry,
-                  "Robot links as hull (default: the convex hull of each link's collision mesh; "
-                  "conservative, ~20x faster) or mesh (the meshes themselves: exact distances)");
+                  "Robot links as mesh (default: the collision meshes themselves, exact "
+                  "distances) or hull (the convex hull of each link mesh: ~20x faster, "
+                  "conservative: distances up to ~40 mm short, which can reject clear poses)");
 }
 
 bool collision_requested(const CollisionFlags& f) {

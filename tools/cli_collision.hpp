@@ -31,7 +31,7 @@ struct CollisionFlags {
   std::string self_margin = "0";       ///< --self-margin LENGTH (link–link pairs)
   bool no_self_collision = false;      ///< --no-self-collision
   std::string bvh = "obbrss";          ///< --bvh obbrss|rss|kios
-  std::string link_geometry = "hull";  ///< --link-geometry hull|mesh
+  std::string link_geometry = "mesh";  ///< --link-geometry mesh|hull
 };
 
 /// Adds the collision flags to `command`.

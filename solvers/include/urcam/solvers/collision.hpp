@@ -87,9 +87,11 @@ enum class LinkGeometry {
   /// The convex hull of each link mesh (qhull, an FCL convex polytope: GJK/EPA, microseconds per
   /// pair). The hull contains the mesh, so its distances are never larger than the mesh's
   /// (conservative); they are smaller where the closest point falls into a concavity of the
-  /// housing. Default (see docs/collision.md "Numbers").
+  /// housing (up to ~40 mm for the UR5's upper arm and forearm), which can reject clear
+  /// configurations: the fillet-weld example plans with meshes but not with hulls at 100+
+  /// waypoints. ~20x faster (see docs/collision.md "Numbers").
   kHull,
-  /// The triangle mesh itself (a BVH): exact distances, FCL's mesh–mesh traversal (slow).
+  /// The triangle mesh itself (a BVH): exact distances, FCL's mesh–mesh traversal. Default.
   kMesh,
 };
 
@@ -118,9 +120,10 @@ struct CollisionSceneSpec {
   /// Check non-adjacent robot links (and the tool) against each other. Default true.
   bool self_collision = true;
   BvhKind bvh = BvhKind::kObbRss;
-  /// Robot link meshes: their convex hulls (default) or the meshes. Primitive link shapes and
-  /// the tool, part and obstacle meshes are never replaced.
-  LinkGeometry link_geometry = LinkGeometry::kHull;
+  /// Robot link meshes: the meshes (default, exact) or their convex hulls (fast,
+  /// conservative). Primitive link shapes and the tool, part and obstacle meshes are never
+  /// replaced.
+  LinkGeometry link_geometry = LinkGeometry::kMesh;
 };
 
 /// One body of the scene as seen from outside.
