@@ -18,6 +18,8 @@
 #include "urcam/core/trajectory.hpp"
 #include "urcam/solvers/solve.hpp"
 
+#include "path_check.hpp"
+
 namespace urcam::solvers {
 namespace {
 
@@ -44,32 +46,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// First waypoint that misses a pose tolerance, a joint limit or the clearance; -1 if none.
-int first_violation(const std::vector<WaypointMargins>& m, const PathProblemOptions& po,
-                    double slack, std::string& why) {
-  for (std::size_t k = 0; k < m.size(); ++k) {
-    const WaypointMargins& w = m[k];
-    std::string r;
-    if (!(w.position_error <= po.position_tolerance + slack)) {
-      r = "position error " + num(w.position_error) + " m > tolerance " +
-          num(po.position_tolerance) + " m";
-    } else if (!(w.tilt <= po.tilt_tolerance + slack)) {
-      r = "tool-axis tilt " + num(w.tilt) + " rad > tolerance " + num(po.tilt_tolerance) + " rad";
-    } else if (po.free_z_range < kPi && !(std::abs(w.z_rotation) <= po.free_z_range + slack)) {
-      r = "rotation about tool Z " + num(w.z_rotation) + " rad > range " + num(po.free_z_range) +
-          " rad";
-    } else if (!(w.joint_limit >= -slack)) {
-      r = "joint limit exceeded by " + num(-w.joint_limit) + " rad";
-    } else if (po.clearance != nullptr && !(w.clearance >= -slack)) {
-      r = "clearance margin missed by " + num(-w.clearance) + " m";
-    }
-    if (!r.empty()) {
-      why = "waypoint " + std::to_string(k) + ": " + r;
-      return static_cast<int>(k);
-    }
-  }
-  return -1;
-}
 
 Trajectory joint_trajectory(const std::vector<JointVector>& q,
                             const std::vector<Isometry3>& targets) {
@@ -542,7 +518,7 @@ CoupledTimingResult solve_path_coupled(const RobotModel& model,
   }
   out.margins = inner.margins(q);
   std::string why;
-  const int bad = first_violation(out.margins, po, options.check_slack, why);
+  const int bad = detail::first_violation(out.margins, po, options.check_slack, why);
   if (bad >= 0) {
     out.status = PathSolveStatus::kSolverFailure;
     out.failed_index = static_cast<std::size_t>(bad);

@@ -11,6 +11,8 @@
 
 #include "urcam/solvers/path_problem.hpp"
 
+#include "path_check.hpp"
+
 namespace urcam::solvers {
 namespace {
 
@@ -74,34 +76,6 @@ bool relax_target(const RobotModel& model, const Isometry3& X_FT, double toleran
   return false;
 }
 
-/// First waypoint that misses a tolerance, with the reason; -1 when all pass.
-int first_violation(const std::vector<WaypointMargins>& m, const PathProblemOptions& po,
-                    double slack, std::string& why) {
-  for (std::size_t k = 0; k < m.size(); ++k) {
-    const WaypointMargins& w = m[k];
-    std::string r;
-    if (!(w.position_error <= po.position_tolerance + slack)) {
-      r = "position error " + num(w.position_error) + " m > tolerance " +
-          num(po.position_tolerance) + " m";
-    } else if (!(w.tilt <= po.tilt_tolerance + slack)) {
-      r = "tool-axis tilt " + num(w.tilt) + " rad > tolerance " + num(po.tilt_tolerance) + " rad";
-    } else if (po.free_z_range < kPi && !(std::abs(w.z_rotation) <= po.free_z_range + slack)) {
-      r = "rotation about tool Z " + num(w.z_rotation) + " rad > range " + num(po.free_z_range) +
-          " rad";
-    } else if (!(w.joint_limit >= -slack)) {
-      r = "joint limit exceeded by " + num(-w.joint_limit) + " rad";
-    } else if (!(w.speed_ratio <= 1.0 + 1e-6)) {
-      r = "joint step " + num(w.speed_ratio) + " x the speed limit";
-    } else if (po.clearance != nullptr && !(w.clearance >= -slack)) {
-      r = "clearance margin missed by " + num(-w.clearance) + " m";
-    }
-    if (!r.empty()) {
-      why = "waypoint " + std::to_string(k) + ": " + r;
-      return static_cast<int>(k);
-    }
-  }
-  return -1;
-}
 
 int first_singular(const std::vector<WaypointMargins>& m, const std::vector<JointVector>& q,
                    double threshold, std::string& why) {
@@ -298,7 +272,7 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
     r.message = stats.solver_message;
   }
   std::string why;
-  const int bad = first_violation(out.margins, po, o.check_slack, why);
+  const int bad = detail::first_violation(out.margins, po, o.check_slack, why);
   if (!succeeded(r.status)) {
     out.status = (r.status == SolveStatus::kMaxIterations || r.status == SolveStatus::kMaxTime)
                      ? PathSolveStatus::kIterationLimit
@@ -324,6 +298,34 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
 }
 
 }  // namespace
+
+int detail::first_violation(const std::vector<WaypointMargins>& m, const PathProblemOptions& po,
+                    double slack, std::string& why) {
+  for (std::size_t k = 0; k < m.size(); ++k) {
+    const WaypointMargins& w = m[k];
+    std::string r;
+    if (!(w.position_error <= po.position_tolerance + slack)) {
+      r = "position error " + num(w.position_error) + " m > tolerance " +
+          num(po.position_tolerance) + " m";
+    } else if (!(w.tilt <= po.tilt_tolerance + slack)) {
+      r = "tool-axis tilt " + num(w.tilt) + " rad > tolerance " + num(po.tilt_tolerance) + " rad";
+    } else if (po.free_z_range < kPi && !(std::abs(w.z_rotation) <= po.free_z_range + slack)) {
+      r = "rotation about tool Z " + num(w.z_rotation) + " rad > range " + num(po.free_z_range) +
+          " rad";
+    } else if (!(w.joint_limit >= -slack)) {
+      r = "joint limit exceeded by " + num(-w.joint_limit) + " rad";
+    } else if (!(w.speed_ratio <= 1.0 + 1e-6)) {
+      r = "joint step " + num(w.speed_ratio) + " x the speed limit";
+    } else if (po.clearance != nullptr && !(w.clearance >= -slack)) {
+      r = "clearance margin missed by " + num(-w.clearance) + " m";
+    }
+    if (!r.empty()) {
+      why = "waypoint " + std::to_string(k) + ": " + r;
+      return static_cast<int>(k);
+    }
+  }
+  return -1;
+}
 
 const char* to_string(PathSolveStatus status) {
   switch (status) {
