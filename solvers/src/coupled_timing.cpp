@@ -23,7 +23,6 @@
 namespace urcam::solvers {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Step time given to the inner PathProblem so that its rows |dq| <= v dt never bind: the coupled
 // speed rows take their place.
 constexpr double kInertStepTime = 1e6;
