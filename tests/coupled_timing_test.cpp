@@ -278,6 +278,27 @@ TEST(CoupledTiming, MisuseThrows) {
   }
 }
 
+TEST(CoupledTiming, JointTrajectoryPairsJointsWithTargets) {
+  const JointVector qa = (JointVector() << 0.3, -1.9, 1.6, -1.2, -1.57, 0.4).finished();
+  const std::vector<Isometry3> X = joint_line(qa, qa + JointVector::Constant(0.1), 3);
+  const std::vector<JointVector> q = {qa, qa, qa};
+  const urcam::Trajectory t = urcam::solvers::joint_trajectory(q, X);
+  ASSERT_EQ(t.waypoints.size(), 3u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(*t.waypoints[k].q, qa);
+    EXPECT_LT((t.waypoints[k].X_BT().translation() - X[k].translation()).norm(), 1e-15);
+    EXPECT_FALSE(t.waypoints[k].t.has_value());
+  }
+  try {
+    (void)urcam::solvers::joint_trajectory({qa}, X);
+    FAIL() << "expected std::invalid_argument";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("expected as many joint vectors as targets (3), got 1"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(CoupledTiming, UnreachablePathReportsTheWaypoint) {
   std::vector<Isometry3> targets = drawing(20);
   targets[7].translation() = Vector3(2.0, 0.0, 0.3);  // 2 m away: out of the UR5's reach

@@ -234,16 +234,6 @@ RetimeOptions timing_options(const RobotModel& model, const solvers::PathSolveOp
   return r;
 }
 
-Trajectory joint_path(const std::vector<JointVector>& q, const std::vector<Isometry3>& targets) {
-  Trajectory t;
-  t.waypoints.resize(q.size());
-  for (std::size_t k = 0; k < q.size(); ++k) {
-    t.waypoints[k].q = q[k];
-    t.waypoints[k].pose_BT = pose_to_vector(targets[k]);
-  }
-  return t;
-}
-
 json retime_report(const RetimeResult& r) {
   return {{"status", to_string(r.status)},
           {"message", r.message},
@@ -410,7 +400,8 @@ int run_solve(const SolveArgs& args, std::ostream& out) {
   } else {
     r = solvers::solve_path(model, targets, o);
     if (args.retime == "two-stage" && r.ok()) {
-      timed = retime(joint_path(r.q, targets), timing_options(model, o, targets.size()));
+      timed = retime(solvers::joint_trajectory(r.q, targets),
+                     timing_options(model, o, targets.size()));
       timing_report = retime_report(*timed);
       if (!timed->ok()) {
         r.status = solvers::PathSolveStatus::kSolverFailure;

@@ -46,16 +46,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 
 
-Trajectory joint_trajectory(const std::vector<JointVector>& q,
-                            const std::vector<Isometry3>& targets) {
-  Trajectory t;
-  t.waypoints.resize(q.size());
-  for (std::size_t k = 0; k < q.size(); ++k) {
-    t.waypoints[k].q = q[k];
-    t.waypoints[k].pose_BT = pose_to_vector(targets[k]);
-  }
-  return t;
-}
 
 /// Scales the step times uniformly until the finite-difference limits hold at (q, dt), so the NLP
 /// starts feasible: the two-stage timing is along the spline, whose clamped ends and
@@ -399,6 +389,22 @@ void CoupledPathProblem::limit_ratios(const Eigen::VectorXd& x, double& vr, doub
   }
 }
 
+Trajectory joint_trajectory(const std::vector<JointVector>& q,
+                            const std::vector<Isometry3>& targets) {
+  if (q.size() != targets.size()) {
+    std::string m = "joint_trajectory: expected as many joint vectors as targets (";
+    m.append(std::to_string(targets.size())).append("), got ").append(std::to_string(q.size()));
+    throw std::invalid_argument(m);
+  }
+  Trajectory t;
+  t.waypoints.resize(q.size());
+  for (std::size_t k = 0; k < q.size(); ++k) {
+    t.waypoints[k].q = q[k];
+    t.waypoints[k].pose_BT = pose_to_vector(targets[k]);
+  }
+  return t;
+}
+
 CoupledTimingResult solve_path_coupled(const RobotModel& model,
                                        const std::vector<Isometry3>& targets,
                                        const PathSolveOptions& options,
@@ -483,21 +489,12 @@ CoupledTimingResult solve_path_coupled(const RobotModel& model,
   so.max_iterations = timing.max_iterations;
   so.print_level = options.print_level;
   so.hessian = HessianMode::kExact;
-  // The start is feasible (make_feasible) and the two-stage answer is close to the optimum:
-  // keep it where it is and start with a small barrier, as stage 2 does.
-  so.number_options["bound_push"] = 1e-8;
-  so.number_options["bound_frac"] = 1e-8;
-  so.number_options["slack_bound_push"] = 1e-8;
-  so.number_options["slack_bound_frac"] = 1e-8;
-  so.number_options["mu_init"] = 1e-4;
-  so.number_options["bound_relax_factor"] = 0.0;
+  // The start is feasible (make_feasible) and the two-stage answer is close to the optimum.
+  // mu_max 1e-3: uncapped, the adaptive oracle raises the barrier to 1e5 on the first
+  // iterations from this start (the time objective and the cubic acceleration rows), and the
+  // iterates wander off.
+  detail::set_warm_start_ipopt_options(so, 1e-4, 1e-3);
   so.number_options["acceptable_tol"] = 1e-5;
-  so.string_options["mu_strategy"] = "adaptive";
-  // The adaptive oracle raises the barrier to 1e5 on the first iterations from this start
-  // (the time objective and the cubic acceleration rows), and the iterates wander off.
-  so.number_options["mu_max"] = 1e-3;
-  so.int_options["mumps_pivot_order"] = 0;
-  so.int_options["mumps_mem_percent"] = 100;
   const std::unique_ptr<NlpSolver> solver = make_solver("ipopt");
   const SolveResult r = solver->solve(problem, so);
   out.statistics.nlp_seconds = seconds_since(t1);

@@ -181,33 +181,17 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
   so.print_level = o.print_level;
   so.hessian = exact ? HessianMode::kExact : HessianMode::kLimitedMemory;
   if (o.solver == "ipopt") {
-    // The warm start is feasible and close to the optimum: keep it where it is instead of
-    // pushing it 1 % into the interior of every bound, and start with a small barrier.
-    so.number_options["bound_push"] = 1e-8;
-    so.number_options["bound_frac"] = 1e-8;
-    so.number_options["slack_bound_push"] = 1e-8;
-    so.number_options["slack_bound_frac"] = 1e-8;
-    so.number_options["mu_init"] = 1e-6;
-    // Exact bounds: the default relaxation (1e-8 relative) lets a tilt cone cos(tol) be missed
-    // by 1e-8 / sin(tol) rad, beyond what the check accepts.
-    so.number_options["bound_relax_factor"] = 0.0;
+    detail::set_warm_start_ipopt_options(so, 1e-6, 1e-5);
     so.number_options["acceptable_tol"] = 1e-6;
-    so.string_options["mu_strategy"] = "adaptive";
-    // The adaptive oracle may raise the barrier from mu_init to 1e-3 on a path without step
-    // rows, which costs 60 instead of 18 iterations on the helix benchmark at N = 2400 (with
-    // inertia corrections); the warm start never needs a large barrier.
-    so.number_options["mu_max"] = 1e-5;
+    // mu_max 1e-5: the adaptive oracle may raise the barrier from mu_init to 1e-3 on a path
+    // without step rows, which costs 60 instead of 18 iterations on the helix benchmark at
+    // N = 2400 (with inertia corrections); the warm start never needs a large barrier.
     // ... and may drop it to 1e-11 after a few iterations, before the iterates settle: a long
     // step then leaves the feasible region and the recovery takes 30+ iterations (49 instead of
     // 20 on the 10 000-waypoint helix). A floor a hundredth of the tolerance is enough to
     // converge (at the tolerance itself Ipopt cannot finish: 94-111 iterations; at a tenth the
     // wall-seam clearance case stops with a too small search direction).
     so.number_options["mu_min"] = 0.01 * o.tolerance;
-    // MUMPS: approximate minimum degree keeps the banded KKT system's fronts small (2.8x
-    // faster than the default ordering at N = 1000); a 100 % workspace margin instead of 1000 %
-    // saves clearing memory that is never used (MUMPS grows it itself when short).
-    so.int_options["mumps_pivot_order"] = 0;
-    so.int_options["mumps_mem_percent"] = 100;
     // One back-solve per KKT solve unless its residual asks for refinement (the default
     // always refines once): 10 % of stage 2 at N = 2400.
     so.int_options["min_refinement_steps"] = 0;
@@ -325,6 +309,21 @@ int detail::first_violation(const std::vector<WaypointMargins>& m, const PathPro
     }
   }
   return -1;
+}
+
+void detail::set_warm_start_ipopt_options(SolverOptions& so, double mu_init, double mu_max) {
+  so.number_options["bound_push"] = 1e-8;
+  so.number_options["bound_frac"] = 1e-8;
+  so.number_options["slack_bound_push"] = 1e-8;
+  so.number_options["slack_bound_frac"] = 1e-8;
+  so.number_options["mu_init"] = mu_init;
+  so.number_options["mu_max"] = mu_max;
+  // Exact bounds: the default relaxation (1e-8 relative) lets a tilt cone cos(tol) be missed
+  // by 1e-8 / sin(tol) rad, beyond what the checks accept.
+  so.number_options["bound_relax_factor"] = 0.0;
+  so.string_options["mu_strategy"] = "adaptive";
+  so.int_options["mumps_pivot_order"] = 0;
+  so.int_options["mumps_mem_percent"] = 100;
 }
 
 const char* to_string(PathSolveStatus status) {

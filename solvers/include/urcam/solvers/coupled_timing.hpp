@@ -28,6 +28,7 @@
 
 #include "urcam/core/retime.hpp"
 #include "urcam/core/robot_model.hpp"
+#include "urcam/core/trajectory.hpp"
 #include "urcam/core/types.hpp"
 #include "urcam/solvers/path_problem.hpp"
 
@@ -117,6 +118,11 @@ struct CoupledTimingStatistics {
   double max_velocity_ratio = 0.0;
   double max_acceleration_ratio = 0.0;
 };
+
+/// The joint path q (rad, one per waypoint) with the target poses X_BT as a Trajectory, what
+/// urcam::retime times (no `t` yet). Throws std::invalid_argument when the sizes differ. O(N).
+[[nodiscard]] Trajectory joint_trajectory(const std::vector<JointVector>& q,
+                                          const std::vector<Isometry3>& targets);
 
 /// Result of `solve_path_coupled`.
 struct [[nodiscard]] CoupledTimingResult {
