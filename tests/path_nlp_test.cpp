@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <vector>
@@ -355,9 +356,41 @@ TEST(SolvePath, FreeZAvoidsTheJointLimit) {
   EXPECT_GT(turned, 0.5);  // the tool really turned about Z to stay inside the limits
 }
 
+TEST(SolvePath, LeftOutJointBoundsAreAddedBackWhenTheResultComesNear) {
+  // The wind-up circle with a round tool: stage 1 turns the tool to stay inside wrist 3's
+  // limits, and the NLP's orientation term pulls back towards the unturned (wound-up) tool.
+  // With (almost) every joint bound left out, the first NLP result comes near or past a limit:
+  // the bounds are added back, and the answer holds every limit like the fully bounded one.
+  const auto targets = wind_up_path(240);
+  PathSolveOptions bounded;
+  bounded.stage1.speed = 0.02;
+  bounded.stage1.free_z_range = kPi;
+  bounded.stage1.free_z_samples = 8;
+  bounded.problem.weights.rotation = 1.0;  // strong pull back to the unturned tool
+  bounded.joint_limit_activation = std::numeric_limits<double>::infinity();
+  const PathSolveResult all = urcam::solvers::solve_path(ur5(), targets, bounded);
+  ASSERT_TRUE(all.ok()) << all.message << " / " << all.statistics.solver_message;
+  EXPECT_EQ(all.statistics.nlp_rounds, 1);
+
+  PathSolveOptions lazy = bounded;
+  lazy.joint_limit_activation = 1e-3;
+  const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, lazy);
+  ASSERT_TRUE(r.ok()) << r.message << " / " << r.statistics.solver_message;
+  EXPECT_GE(r.statistics.nlp_rounds, 2);
+  expect_meets(targets, r, lazy, 1e-8);
+  double closest = kPi;
+  for (const auto& m : r.margins) {
+    EXPECT_GE(m.joint_limit, -1e-7);
+    closest = std::min(closest, m.joint_limit);
+  }
+  EXPECT_LT(closest, 0.05);  // the answer does lean on a limit
+  EXPECT_NEAR(r.statistics.objective, all.statistics.objective,
+              1e-4 * std::abs(all.statistics.objective));
+}
+
 // ---- wrist singularity of a horizontal pen (examples/tumbler) --------------------------------
 
-constexpr double kPen = 0.1;             // TCP 100 mm along the flange Z (tcp_offset)
+constexpr double kPen = 0.1;                // TCP 100 mm along the flange Z (tcp_offset)
 constexpr double kCylinderDistance = 0.45;  // axis of the cylinder at Base (0, -D)
 constexpr double kCylinderRadius = 0.04;
 
@@ -595,10 +628,20 @@ TEST(SolvePath, BadInputThrowsOrReportsByIndex) {
   o = base_options();
   o.problem.tilt_tolerance = 2.0;
   EXPECT_THROW((void)urcam::solvers::solve_path(ur5(), targets, o), std::invalid_argument);
+  o = base_options();
+  o.joint_limit_activation = -0.1;
+  EXPECT_THROW((void)urcam::solvers::solve_path(ur5(), targets, o), std::invalid_argument);
   EXPECT_THROW((void)urcam::solvers::solve_path(ur5(), {}, base_options()), std::invalid_argument);
   EXPECT_THROW(PathProblem(ur5(), targets, std::vector<JointVector>(4), std::vector<double>(4, 0.1),
                            PathProblemOptions{}),
                std::invalid_argument);
+  {
+    PathProblemOptions po;
+    po.joint_bounds.assign(7, 1);  // 6 N = 30 expected
+    EXPECT_THROW(PathProblem(ur5(), targets, std::vector<JointVector>(5, JointVector::Zero()),
+                             std::vector<double>(4, 0.1), po),
+                 std::invalid_argument);
+  }
   auto bad = targets;
   bad[3].translation().x() = std::nan("");
   const PathSolveResult r = urcam::solvers::solve_path(ur5(), bad, base_options());

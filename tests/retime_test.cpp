@@ -2,11 +2,13 @@
 // duration, limits at 1 kHz), analytic single-joint profiles, bad inputs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <numbers>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -221,6 +223,69 @@ TEST(RetimeAnalytic, NonZeroBoundaryPathSpeed) {
   EXPECT_LE(r.stats.max_acceleration_ratio_1khz, 1.0 + 1e-3);
   EXPECT_GE(r.stats.duration, 2.5 - 1e-9);
   EXPECT_LT(r.stats.duration, 2.6);
+}
+
+TEST(RetimeProfile, ClosedFormRatiosMatchDenseSampling) {
+  // A given profile on a coarse grid (N = 7, so the spline knots at s = 1/4, 1/2, 3/4 lie inside
+  // grid intervals) is checked, not corrected: the closed-form ratios (largest |qdot|, |qddot|
+  // over every interval: at the ends of its sub-ranges between knots, at the vertex of each
+  // joint's acceleration quadratic, at its zeros for the speed) must bound and match the largest
+  // ratios of the output sampled at 10 kHz, from central differences of the sampled joints
+  // (independent of the closed form). Both peaks lie inside grid intervals here, as the
+  // grid-point values below confirm, so the search inside the intervals is what is measured.
+  const Trajectory path = joint_path(
+      {JointVector{0.0, 0.2, 0.1, 0.1, 0.1, 0.1}, JointVector{0.8, -0.3, 0.1, 0.1, 0.1, 0.1},
+       JointVector{0.5, 0.4, 0.1, 0.1, 0.1, 0.1}, JointVector{1.4, 0.1, 0.1, 0.1, 0.1, 0.1},
+       JointVector{1.0, -0.2, 0.1, 0.1, 0.1, 0.1}});
+  constexpr std::size_t kN = 7;
+  RetimeOptions o;
+  o.max_velocity = JointVector::Constant(1.0);
+  o.max_acceleration = JointVector::Constant(1.0);
+  o.grid_intervals = kN;
+  o.sample_period = 1e-4;
+  std::vector<double> b(kN + 1);
+  for (std::size_t i = 0; i <= kN; ++i) {
+    const double sn = std::sin(std::numbers::pi * static_cast<double>(i) / kN);
+    b[i] = 0.05 * sn * sn;
+  }
+  const RetimeResult r = retime_with_profile(path, o, b);
+  ASSERT_TRUE(r.ok()) << r.message;
+  const auto& rows = r.samples.waypoints;
+  ASSERT_GT(rows.size(), 1000U);
+  double fd_v = 0.0;
+  double fd_a = 0.0;
+  const double h = o.sample_period;
+  for (std::size_t k = 1; k + 2 < rows.size(); ++k) {
+    const JointVector v = (*rows[k + 1].q - *rows[k - 1].q) / (2.0 * h);
+    const JointVector a = (*rows[k + 1].q - 2.0 * *rows[k].q + *rows[k - 1].q) / (h * h);
+    fd_v = std::max(fd_v, v.cwiseAbs().maxCoeff());
+    fd_a = std::max(fd_a, a.cwiseAbs().maxCoeff());
+  }
+  // The same figures at the grid points only (each interval's constant sddot at its two ends).
+  const JointSpline spline = retime_path_spline(path, KnotSpacing::kUniform);
+  double grid_v = 0.0;
+  double grid_a = 0.0;
+  for (std::size_t i = 0; i < kN; ++i) {
+    const double sddot = (b[i + 1] - b[i]) * (0.5 * kN);
+    for (const std::size_t e : {i, i + 1}) {
+      JointVector q, dq, ddq;
+      spline.evaluate(r.grid_s[e], q, dq, ddq);
+      grid_v = std::max(grid_v, (dq * std::sqrt(b[e])).cwiseAbs().maxCoeff());
+      grid_a = std::max(grid_a, (dq * sddot + ddq * b[e]).cwiseAbs().maxCoeff());
+    }
+  }
+  std::printf(
+      "profile N = %zu: closed form v %.9f a %.9f, 10 kHz FD v %.9f a %.9f, grid points "
+      "v %.9f a %.9f\n",
+      kN, r.stats.max_velocity_ratio, r.stats.max_acceleration_ratio, fd_v, fd_a, grid_v, grid_a);
+  EXPECT_GT(fd_v, grid_v * 1.05);
+  EXPECT_GT(fd_a, grid_a * 1.5);
+  // The closed form bounds the samples; it matches them to the sampling's own error: O(h^2)
+  // at a smooth peak, |jerk| h / 2 (~1e-4 here) at a peak on a knot, where the jerk jumps.
+  EXPECT_GE(r.stats.max_velocity_ratio, fd_v * (1.0 - 1e-9));
+  EXPECT_LE(r.stats.max_velocity_ratio, fd_v * (1.0 + 1e-7));
+  EXPECT_GE(r.stats.max_acceleration_ratio, fd_a * (1.0 - 1e-9));
+  EXPECT_LE(r.stats.max_acceleration_ratio, fd_a * (1.0 + 2e-4));
 }
 
 TEST(RetimeTcpSpeed, RotatingArmAnalytic) {

@@ -4,7 +4,9 @@
 #include "urcam/core/retime.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
@@ -16,6 +18,9 @@ namespace urcam {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+/// Per-joint values for coefficient-wise arithmetic (vectorised per-joint loops).
+using JointArray = Eigen::Array<double, kNumJoints, 1>;
+using JointMask = Eigen::Array<bool, kNumJoints, 1>;
 /// Largest grid accepted (memory is ~40 doubles per interval).
 constexpr std::size_t kMaxGridIntervals = 10'000'000;
 /// Largest number of forward-backward passes while tightening interval limits.
@@ -72,15 +77,114 @@ std::string check_limits(const char* name, const JointVector& v) {
   return {};
 }
 
-/// A line y = p + slope * x in the (x = b_i, y = b_i+1) plane.
-struct Line {
-  double p;
-  double slope;
+/// Lines y = p + slope * x in the (x = b_i, y = b_i+1) plane, at most kCapacity, stored by
+/// coordinate. The line values are never NaN or -0 (offsets are non-zero, the K bounds are
+/// >= +0), so the maximum and minimum do not depend on the order in which they are reduced.
+template <std::size_t kCapacity>
+struct LineSet {
+  std::array<double, kCapacity> p;
+  std::array<double, kCapacity> slope;
+  std::size_t n = 0;
+
+  void push(double p0, double s0) {
+    p[n] = p0;
+    slope[n] = s0;
+    ++n;
+  }
+  /// max_m p_m + slope_m x (-inf when empty).
+  [[nodiscard]] double max_at(double x) const {
+    // Two independent running maxima (the comparisons of one chain wait on each other).
+    double m0 = -kInf;
+    double m1 = -kInf;
+    std::size_t m = 0;
+    for (; m + 1 < n; m += 2) {
+      m0 = std::max(m0, p[m] + slope[m] * x);
+      m1 = std::max(m1, p[m + 1] + slope[m + 1] * x);
+    }
+    if (m < n) m0 = std::max(m0, p[m] + slope[m] * x);
+    return std::max(m0, m1);
+  }
+  /// min_m p_m + slope_m x (+inf when empty).
+  [[nodiscard]] double min_at(double x) const {
+    double m0 = kInf;
+    double m1 = kInf;
+    std::size_t m = 0;
+    for (; m + 1 < n; m += 2) {
+      m0 = std::min(m0, p[m] + slope[m] * x);
+      m1 = std::min(m1, p[m + 1] + slope[m + 1] * x);
+    }
+    if (m < n) m0 = std::min(m0, p[m] + slope[m] * x);
+    return std::min(m0, m1);
+  }
+  /// The same with the first line that attains it (index 0 when empty), as one scan with a
+  /// strict comparison finds it: two interleaved scans, the earlier index on a tie.
+  [[nodiscard]] double max_at(double x, std::size_t& index) const {
+    double m0 = -kInf;
+    double m1 = -kInf;
+    std::size_t i0 = 0;
+    std::size_t i1 = 0;
+    std::size_t m = 0;
+    for (; m + 1 < n; m += 2) {
+      const double v0 = p[m] + slope[m] * x;
+      const double v1 = p[m + 1] + slope[m + 1] * x;
+      if (v0 > m0) {
+        m0 = v0;
+        i0 = m;
+      }
+      if (v1 > m1) {
+        m1 = v1;
+        i1 = m + 1;
+      }
+    }
+    if (m < n) {
+      const double v0 = p[m] + slope[m] * x;
+      if (v0 > m0) {
+        m0 = v0;
+        i0 = m;
+      }
+    }
+    const bool second = m1 > m0 || (m1 == m0 && i1 < i0);
+    index = second ? i1 : i0;
+    return second ? m1 : m0;
+  }
+  [[nodiscard]] double min_at(double x, std::size_t& index) const {
+    double m0 = kInf;
+    double m1 = kInf;
+    std::size_t i0 = 0;
+    std::size_t i1 = 0;
+    std::size_t m = 0;
+    for (; m + 1 < n; m += 2) {
+      const double v0 = p[m] + slope[m] * x;
+      const double v1 = p[m + 1] + slope[m + 1] * x;
+      if (v0 < m0) {
+        m0 = v0;
+        i0 = m;
+      }
+      if (v1 < m1) {
+        m1 = v1;
+        i1 = m + 1;
+      }
+    }
+    if (m < n) {
+      const double v0 = p[m] + slope[m] * x;
+      if (v0 < m0) {
+        m0 = v0;
+        i0 = m;
+      }
+    }
+    const bool second = m1 < m0 || (m1 == m0 && i1 < i0);
+    index = second ? i1 : i0;
+    return second ? m1 : m0;
+  }
 };
 
 /// Path derivatives at one sample point of an interval, with the velocity weight
 /// w = max_j (q'_j / vmax_j)^2 (and (|p'| / vmax_tcp)^2): the velocity limit is w b <= 1.
 struct Sample {
+  // User-provided (not "= default") so that the grid's O(N) samples are not zero-filled before
+  // fill_sample writes them: value-initialising a vector of them memset 0.5 MB per call at
+  // N = 2400.
+  Sample() {}
   JointVector dq;
   JointVector ddq;
   double w = 0.0;
@@ -92,7 +196,18 @@ struct Sample {
 struct Cut {
   double lam = 0.0;
   Sample p;
+  std::uint32_t next = 0;  ///< the interval's next cut in Retimer::cut_pool_ (kNoCut: none)
 };
+
+/// The cuts of one interval, in the order they were added, as a list in Retimer::cut_pool_
+/// (one pool for all intervals instead of a vector per interval).
+struct CutList {
+  std::uint32_t first = 0;
+  std::uint32_t last = 0;
+  std::uint32_t count = 0;
+};
+
+constexpr std::uint32_t kNoCut = std::numeric_limits<std::uint32_t>::max();
 
 /// The largest velocity and acceleration ratios of one interval and where they occur.
 struct Excess {
@@ -118,54 +233,17 @@ struct Passed {
   double tcp_ratio = 0.0;
 };
 
-/// Per interval i: the samples at lambda = 0, 1/2, 1 share the grid-point samples.
+/// Per interval i: the samples at lambda = 0, 1/2, 1 share the grid-point samples. Stored in
+/// path order (grid point i at 2 i, the midpoint of interval i at 2 i + 1): an interval's three
+/// samples are adjacent in memory, and one allocation holds them all.
 struct Grid {
-  std::size_t n = 0;        // intervals
-  double ds = 0.0;          // interval length in s
-  std::vector<Sample> at;   // n + 1 grid points
-  std::vector<Sample> mid;  // n midpoints
-};
+  std::size_t n = 0;       // intervals
+  double ds = 0.0;         // interval length in s
+  std::vector<Sample> pt;  // 2 n + 1 samples
 
-/// Maximum of |p| on [0, 1] for the quadratic with p(0) = p0, p(1/2) = pm, p(1) = p1, where it
-/// is (`where`), and its roots in (0, 1) (count returned in `nroots`).
-double quadratic_abs_max(double p0, double pm, double p1, double roots[2], int& nroots,
-                         double& where) {
-  const double A = 2.0 * p0 - 4.0 * pm + 2.0 * p1;
-  const double B = -3.0 * p0 + 4.0 * pm - p1;
-  const double C = p0;
-  double m = std::abs(p0);
-  where = 0.0;
-  if (std::abs(p1) > m) {
-    m = std::abs(p1);
-    where = 1.0;
-  }
-  nroots = 0;
-  if (A != 0.0) {
-    const double tv = -B / (2.0 * A);
-    if (tv > 0.0 && tv < 1.0) {
-      const double mv = std::abs(C + tv * (B + tv * A));
-      if (mv > m) {
-        m = mv;
-        where = tv;
-      }
-    }
-    const double disc = B * B - 4.0 * A * C;
-    if (disc >= 0.0) {
-      const double sq = std::sqrt(disc);
-      // Numerically stable pair of roots.
-      const double qq = -0.5 * (B + (B >= 0 ? sq : -sq));
-      const double r1 = qq / A;
-      const double r2 = qq != 0.0 ? C / qq : r1;
-      for (double r : {r1, r2}) {
-        if (r > 0.0 && r < 1.0 && nroots < 2) roots[nroots++] = r;
-      }
-    }
-  } else if (B != 0.0) {
-    const double r = -C / B;
-    if (r > 0.0 && r < 1.0) roots[nroots++] = r;
-  }
-  return m;
-}
+  [[nodiscard]] const Sample& at(std::size_t i) const { return pt[2 * i]; }
+  [[nodiscard]] const Sample& mid(std::size_t i) const { return pt[2 * i + 1]; }
+};
 
 class Retimer {
  public:
@@ -176,23 +254,23 @@ class Retimer {
     const std::size_t n = o_.grid_intervals;
     g_.n = n;
     g_.ds = 1.0 / static_cast<double>(n);
-    g_.at.resize(n + 1);
-    g_.mid.resize(n);
+    g_.pt.resize(2 * n + 1);
     std::size_t hint = 0;
     for (std::size_t i = 0; i <= n; ++i) {
       const double s = grid_s(i);
       hint = spline_.piece(s, hint);
-      fill_sample(hint, s, g_.at[i]);
+      fill_sample(hint, s, g_.pt[2 * i]);
       if (i < n) {
         const double sm = s + 0.5 * g_.ds;
         hint = spline_.piece(sm, hint);
-        fill_sample(hint, sm, g_.mid[i]);
+        fill_sample(hint, sm, g_.pt[2 * i + 1]);
       }
     }
     setup_end_laws();
     acc_scale_.assign(n, 1.0);
     vel_scale_.assign(n, 1.0);
-    cuts_.assign(n, {});
+    cuts_.assign(n, CutList{kNoCut, kNoCut, 0});
+    cut_pool_.clear();
     dirty_.assign(n, 0);
     dirty_list_.clear();
     k_changed_.assign(n + 1, 0);
@@ -200,8 +278,6 @@ class Retimer {
     kmin_.assign(n + 1, 0.0);
     kmax_.assign(n + 1, 0.0);
     b_.assign(n + 1, 0.0);
-    lower_.reserve((3 + kMaxCuts) * kNumJoints + 4);
-    upper_.reserve((3 + kMaxCuts) * (kNumJoints + 1) + 4);
   }
 
   /// Whether interval 0 (end = 0) or N-1 (end = 1) uses the end law, and its cap on b_1 / b_N-1.
@@ -215,7 +291,7 @@ class Retimer {
     const double b_start = o_.start_path_speed * o_.start_path_speed;
     kmin_[n] = b_end;
     kmax_[n] = b_end;
-    if (g_.at[n].w * b_end > 1.0) return fail(n, "the end path speed exceeds the velocity limits");
+    if (g_.at(n).w * b_end > 1.0) return fail(n, "the end path speed exceeds the velocity limits");
     // After the first pass, only what the new cuts and scales change is recomputed: K_i depends
     // on K_i+1 and interval i's lines, b_i+1 on b_i, K_i+1 and interval i's lines, so an
     // interval that is not dirty and whose inputs came out bit-identical keeps its values (the
@@ -273,8 +349,8 @@ class Retimer {
     build_lines(i, xcap);
     double xlo = 0.0;
     double xhi = xcap;
-    lower_.push_back({kmin_[i + 1], 0.0});
-    upper_.push_back({kmax_[i + 1], 0.0});
+    lower_.push(kmin_[i + 1], 0.0);
+    upper_.push(kmax_[i + 1], 0.0);
     if (kmin_[i + 1] == 0.0) {
       // The origin is feasible, so the feasible x form [0, xhi] and h(x) = min upper - max
       // lower is concave with h(0) >= 0: Newton steps from the right on the active pair reach
@@ -282,30 +358,16 @@ class Retimer {
       if (!(xhi < kInf)) xhi = 1e100;
       bool found = false;
       for (int iter = 0; iter < 200; ++iter) {
-        const Line* lo = &lower_[0];
-        double lmax = -kInf;
-        for (const Line& l : lower_) {
-          const double v = l.p + l.slope * xhi;
-          if (v > lmax) {
-            lmax = v;
-            lo = &l;
-          }
-        }
-        const Line* up = &upper_[0];
-        double umin = kInf;
-        for (const Line& u : upper_) {
-          const double v = u.p + u.slope * xhi;
-          if (v < umin) {
-            umin = v;
-            up = &u;
-          }
-        }
+        std::size_t lo = 0;
+        std::size_t up = 0;
+        const double lmax = lower_.max_at(xhi, lo);
+        const double umin = upper_.min_at(xhi, up);
         if (umin - lmax >= -1e-13 * (std::abs(umin) + std::abs(lmax))) {
           found = true;
           break;
         }
-        const double dslope = lo->slope - up->slope;
-        const double next = dslope > 0.0 ? (up->p - lo->p) / dslope : -1.0;
+        const double dslope = lower_.slope[lo] - upper_.slope[up];
+        const double next = dslope > 0.0 ? (upper_.p[up] - lower_.p[lo]) / dslope : -1.0;
         if (!(next >= 0.0) || next >= xhi) break;
         xhi = next;
       }
@@ -319,15 +381,15 @@ class Retimer {
     // General case (a non-zero end speed): lower bounds on y (path constraints plus y >= kmin,
     // y >= 0) against upper bounds (path constraints plus y <= kmax): every pair must hold,
     // which bounds x. O(m^2) per interval.
-    for (const Line& l : lower_) {
-      for (const Line& u : upper_) {
-        const double ds = l.slope - u.slope;
-        const double dp = u.p - l.p;
+    for (std::size_t l = 0; l < lower_.n; ++l) {
+      for (std::size_t u = 0; u < upper_.n; ++u) {
+        const double ds = lower_.slope[l] - upper_.slope[u];
+        const double dp = upper_.p[u] - lower_.p[l];
         if (ds > 0.0) {
           xhi = std::min(xhi, dp / ds);
         } else if (ds < 0.0) {
           xlo = std::max(xlo, dp / ds);
-        } else if (dp < -1e-15 * (std::abs(u.p) + std::abs(l.p))) {
+        } else if (dp < -1e-15 * (std::abs(upper_.p[u]) + std::abs(lower_.p[l]))) {
           return fail(i, "no feasible path speed (acceleration limits)");
         }
       }
@@ -359,8 +421,8 @@ class Retimer {
     const double x = b_[i];
     double ylo = std::max(kmin_[i + 1], 0.0);
     double yhi = kmax_[i + 1];
-    for (const Line& l : lower_) ylo = std::max(ylo, l.p + l.slope * x);
-    for (const Line& u : upper_) yhi = std::min(yhi, u.p + u.slope * x);
+    ylo = std::max(ylo, lower_.max_at(x));
+    yhi = std::min(yhi, upper_.min_at(x));
     // yhi < ylo only by rounding here: K_i guarantees a successor.
     b_[i + 1] = std::max(yhi >= ylo ? yhi : ylo, 0.0);
   }
@@ -431,14 +493,14 @@ class Retimer {
         dirty_list_.push_back(i);
       }
       memo.x = std::numeric_limits<double>::quiet_NaN();
-      std::vector<Cut>& cuts = cuts_[i];
+      const CutList& cuts = cuts_[i];
       if (acc_over) {
         // A cut at the peak; an interval still over after kCutsBeforeScaling cuts (the peak
         // moves towards an end of the interval that sits on its limit: each cut only halves the
         // distance) also has its limit scaled by the excess, with a margin of kShrinkMargin so
         // that the small change of the neighbours' b does not bring the excess straight back.
-        const bool repeated = cuts.size() >= kCutsBeforeScaling;
-        if (cuts.size() < kMaxCuts) add_cut(i, e.acc_piece, e.acc_s);
+        const bool repeated = cuts.count >= kCutsBeforeScaling;
+        if (cuts.count < kMaxCuts) add_cut(i, e.acc_piece, e.acc_s);
         if (repeated) acc_scale_[i] *= (1.0 - kShrinkMargin) / e.ra;
       }
       if (vel_over) {
@@ -449,9 +511,9 @@ class Retimer {
         // at a knot inside the interval (where a travel segment's cap meets a process
         // segment's): a cut at the peak.
         const double sv2 = vel_scale_[i] * vel_scale_[i];
-        const bool on_limit = x * g_.at[i].w >= (1.0 - kOnLimit) * sv2 &&
-                              y * g_.at[i + 1].w >= (1.0 - kOnLimit) * sv2;
-        if ((e.vel_at_knot || !on_limit) && cuts.size() < kMaxCuts) {
+        const bool on_limit = x * g_.at(i).w >= (1.0 - kOnLimit) * sv2 &&
+                              y * g_.at(i + 1).w >= (1.0 - kOnLimit) * sv2;
+        if ((e.vel_at_knot || !on_limit) && cuts.count < kMaxCuts) {
           add_cut(i, e.vel_piece, e.vel_s);
         } else {
           vel_scale_[i] *= (1.0 - kVelocityShrinkMargin) / e.rv;
@@ -501,8 +563,8 @@ class Retimer {
     for (int e = 0; e < 2; ++e) {
       if (!end_law_[e]) continue;
       // Second derivative at the end and one interval in give the cubic's 2c and d.
-      const Sample& at_end = e == 0 ? g_.at[0] : g_.at[n];
-      const Sample& inside = e == 0 ? g_.at[1] : g_.at[n - 1];
+      const Sample& at_end = e == 0 ? g_.at(0) : g_.at(n);
+      const Sample& inside = e == 0 ? g_.at(1) : g_.at(n - 1);
       double acc = 0.0;  // max_j (|A_j| + |B_j| ds) / amax_j: acceleration ratio per unit b_1
       double vel = 0.0;  // max_j ((|2c_j| ds + 3 |d_j| ds^2) / vmax_j)^2: speed ratio^2 per b_1
       for (int j = 0; j < kNumJoints; ++j) {
@@ -547,9 +609,9 @@ class Retimer {
       const Sample* pm = nullptr;
       const Sample* p1 = nullptr;
       if (whole) {
-        p0 = &g_.at[i];
-        pm = &g_.mid[i];
-        p1 = &g_.at[i + 1];
+        p0 = &g_.at(i);
+        pm = &g_.mid(i);
+        p1 = &g_.at(i + 1);
       } else {
         fill_sample(k, u0, tmp_[0]);
         fill_sample(k, 0.5 * (u0 + u1), tmp_[1]);
@@ -569,24 +631,84 @@ class Retimer {
           e.vel_at_knot = (s == u0 && u0 > s0) || (s == u1 && u1 < s1);
         }
       };
+      // Each joint's acceleration is the quadratic p(t) = A t^2 + B t + C on t in [0, 1] with
+      // p(0) = f0, p(1/2) = fm, p(1) = f1: its largest |p| (at an end or the vertex -B / 2A)
+      // and its roots in (0, 1) (numerically stable pair). All joints at once: the divisions
+      // and square roots of the six joints overlap instead of forming one dependency chain
+      // per joint; the choices below stay in joint order.
+      const JointArray f0 = p0->dq.array() * a + p0->ddq.array() * bu0;
+      const JointArray fm = pm->dq.array() * a + pm->ddq.array() * bum;
+      const JointArray f1 = p1->dq.array() * a + p1->ddq.array() * bu1;
+      const JointArray qa = 2.0 * f0 - 4.0 * fm + 2.0 * f1;
+      const JointArray qb = -3.0 * f0 + 4.0 * fm - f1;
+      const JointArray disc = qb * qb - 4.0 * qa * f0;
+      const JointArray sq = disc.sqrt();  // NaN where disc < 0: not used there
+      const JointArray qq = -0.5 * (qb + (qb >= 0.0).select(sq, -sq));
+      JointArray m;
+      JointArray acc_where;
       for (int j = 0; j < kNumJoints; ++j) {
-        const double amax = o_.max_acceleration[j];
+        m[j] = std::abs(f0[j]);
+        acc_where[j] = 0.0;
+        if (std::abs(f1[j]) > m[j]) {
+          m[j] = std::abs(f1[j]);
+          acc_where[j] = 1.0;
+        }
+        // The vertex t = -B / 2A is in (0, 1) only where -B and 2A have the same sign and |B|
+        // < |2A| (a rounded quotient of modulus >= 1 stays >= 1, one <= 0 stays <= 0): on short
+        // intervals rarely, so the division is skipped elsewhere.
+        const double den = 2.0 * qa[j];
+        if (((qb[j] < 0.0 && den > 0.0) || (qb[j] > 0.0 && den < 0.0)) &&
+            std::abs(qb[j]) < std::abs(den)) {
+          const double tv = -qb[j] / den;
+          if (tv > 0.0 && tv < 1.0) {
+            const double mv = std::abs(f0[j] + tv * (qb[j] + tv * qa[j]));
+            if (mv > m[j]) {
+              m[j] = mv;
+              acc_where[j] = tv;
+            }
+          }
+        }
+      }
+      const JointArray ra = m / o_.max_acceleration.array();
+      // d/ds (q'^2 b) = 2 q' qddot: the speed peaks at the ends or where the acceleration is 0.
+      const JointArray v0 =
+          p0->dq.array().abs() * std::sqrt(std::max(bu0, 0.0)) / o_.max_velocity.array();
+      const JointArray v1 =
+          p1->dq.array().abs() * std::sqrt(std::max(bu1, 0.0)) / o_.max_velocity.array();
+      for (int j = 0; j < kNumJoints; ++j) {
         const double vmax = o_.max_velocity[j];
-        const double f0 = p0->dq[j] * a + p0->ddq[j] * bu0;
-        const double fm = pm->dq[j] * a + pm->ddq[j] * bum;
-        const double f1 = p1->dq[j] * a + p1->ddq[j] * bu1;
-        double roots[2];
-        int nroots = 0;
-        double where = 0.0;
-        const double ra = quadratic_abs_max(f0, fm, f1, roots, nroots, where) / amax;
-        if (ra > e.ra) {
-          e.ra = ra;
-          e.acc_s = u0 + where * (u1 - u0);
+        if (ra[j] > e.ra) {
+          e.ra = ra[j];
+          e.acc_s = u0 + acc_where[j] * (u1 - u0);
           e.acc_piece = k;
         }
-        // d/ds (q'^2 b) = 2 q' qddot: the speed peaks where the acceleration is zero.
-        note_vel(std::abs(p0->dq[j]) * std::sqrt(std::max(bu0, 0.0)) / vmax, u0);
-        note_vel(std::abs(p1->dq[j]) * std::sqrt(std::max(bu1, 0.0)) / vmax, u1);
+        note_vel(v0[j], u0);
+        note_vel(v1[j], u1);
+        // The roots in (0, 1): the stable pair r1 = qq / A, r2 = C / qq with qq = -(B +
+        // sign(B) sqrt(B^2 - 4 A C)) / 2, or -C / B where A = 0.
+        double roots[2];
+        int nroots = 0;
+        if (qa[j] != 0.0) {
+          // r1 = qq / A and r2 = C / qq are in (0, 1) only where numerator and denominator
+          // have the same sign and the numerator is smaller in modulus (as for the vertex).
+          if (disc[j] >= 0.0) {
+            const double c0 = f0[j];
+            const double q0 = qq[j];
+            const double a0 = qa[j];
+            if (((q0 > 0.0 && a0 > 0.0) || (q0 < 0.0 && a0 < 0.0)) && std::abs(q0) < std::abs(a0)) {
+              const double r1 = q0 / a0;
+              if (r1 > 0.0 && r1 < 1.0) roots[nroots++] = r1;
+            }
+            // (qq = 0 gives r2 = r1 = 0, outside.)
+            if (((c0 > 0.0 && q0 > 0.0) || (c0 < 0.0 && q0 < 0.0)) && std::abs(c0) < std::abs(q0)) {
+              const double r2 = c0 / q0;
+              if (r2 > 0.0 && r2 < 1.0) roots[nroots++] = r2;
+            }
+          }
+        } else if (qb[j] != 0.0) {
+          const double r_linear = -f0[j] / qb[j];
+          if (r_linear > 0.0 && r_linear < 1.0) roots[nroots++] = r_linear;
+        }
         for (int r = 0; r < nroots; ++r) {
           const double sr = u0 + roots[r] * (u1 - u0);
           spline_.evaluate_on(k, sr, tq_, tdq_, tddq_);
@@ -736,10 +858,19 @@ class Retimer {
 
   /// Adds a constraint point to interval i at s (on spline piece k).
   void add_cut(std::size_t i, std::size_t k, double s) {
-    Cut c;
+    const auto index = static_cast<std::uint32_t>(cut_pool_.size());
+    Cut& c = cut_pool_.emplace_back();
     c.lam = std::clamp((s - grid_s(i)) / g_.ds, 0.0, 1.0);
     fill_sample(k, s, c.p);
-    cuts_[i].push_back(c);
+    c.next = kNoCut;
+    CutList& list = cuts_[i];
+    if (list.count == 0) {
+      list.first = index;
+    } else {
+      cut_pool_[list.last].next = index;
+    }
+    list.last = index;
+    ++list.count;
   }
 
   bool fail(std::size_t i, const char* why) {
@@ -773,19 +904,18 @@ class Retimer {
   /// x <= xcap. Acceleration |q'(s) a + q''(s) b(s)| <= scale * amax and velocity w b(s) <=
   /// scale^2 at s_i, the midpoint and s_i+1, with a = (y - x) / (2 ds) and b linear in s.
   void build_lines(std::size_t i, double& xcap) {
-    lower_.clear();
-    upper_.clear();
+    lower_.n = 0;
+    upper_.n = 0;
     const double inv2ds = 0.5 / g_.ds;
     const double sa = acc_scale_[i];
     const double sv2 = vel_scale_[i] * vel_scale_[i];
-    const Sample* samples[3] = {&g_.at[i], &g_.mid[i], &g_.at[i + 1]};
+    const JointArray c = sa * o_.max_acceleration.array();
+    const Sample* samples[3] = {&g_.at(i), &g_.mid(i), &g_.at(i + 1)};
     constexpr double kLambda[3] = {0.0, 0.5, 1.0};
     for (int k = 0; k < 3; ++k) {
       const Sample& p = *samples[k];
       const double lam = kLambda[k];
-      for (int j = 0; j < kNumJoints; ++j) {
-        add_acceleration(p.dq[j], p.ddq[j], lam, inv2ds, sa * o_.max_acceleration[j], xcap);
-      }
+      add_acceleration(p, lam, inv2ds, c, xcap);
       // Velocity only at the ends: a midpoint line couples b_i and b_i+1 and makes the greedy
       // pass chatter (b zig-zags ~1e-5 below a speed cap); the check below tightens the rare
       // interval whose linear b(s) rises above the cap between its ends.
@@ -793,12 +923,12 @@ class Retimer {
     }
     // Cuts: the limits with their margins where the check found them exceeded.
     constexpr double kVelocityCut = (1.0 - kVelocityShrinkMargin) * (1.0 - kVelocityShrinkMargin);
-    for (const Cut& c : cuts_[i]) {
-      for (int j = 0; j < kNumJoints; ++j) {
-        add_acceleration(c.p.dq[j], c.p.ddq[j], c.lam, inv2ds,
-                         (1.0 - kShrinkMargin) * sa * o_.max_acceleration[j], xcap);
-      }
-      if (c.p.w > 0.0) add_velocity(c.p.w, kVelocityCut * sv2, c.lam, xcap);
+    if (cuts_[i].count == 0) return;
+    const JointArray c_cut = ((1.0 - kShrinkMargin) * sa) * o_.max_acceleration.array();
+    for (std::uint32_t ci = cuts_[i].first; ci != kNoCut; ci = cut_pool_[ci].next) {
+      const Cut& cut = cut_pool_[ci];
+      add_acceleration(cut.p, cut.lam, inv2ds, c_cut, xcap);
+      if (cut.p.w > 0.0) add_velocity(cut.p.w, kVelocityCut * sv2, cut.lam, xcap);
     }
   }
 
@@ -808,40 +938,56 @@ class Retimer {
     if (lam <= 0.0) {
       xcap = std::min(xcap, cap);
     } else {
-      upper_.push_back({cap / lam, -(1.0 - lam) / lam});
+      upper_.push(cap / lam, -(1.0 - lam) / lam);
     }
   }
 
-  /// -c <= q' a + q'' b(lam) <= c with a = (y - x) / (2 ds), b = (1 - lam) x + lam y.
-  void add_acceleration(double dq, double ddq, double lam, double inv2ds, double c, double& xcap) {
-    const double alpha = ddq * (1.0 - lam) - dq * inv2ds;
-    const double beta = ddq * lam + dq * inv2ds;
-    if (std::abs(beta) <= 1e-13 * std::abs(alpha)) {
-      if (alpha != 0.0) xcap = std::min(xcap, c / std::abs(alpha));
-      return;
+  /// -c_j <= q'_j a + q''_j b(lam) <= c_j for every joint j at sample p, with a = (y - x) /
+  /// (2 ds), b = (1 - lam) x + lam y: with beta_j the coefficient of y, y <= (c_j - alpha_j x) /
+  /// |beta_j| on top and the mirror line below (c / |beta| = |c / beta| exactly, so the lines
+  /// are the same numbers as dividing by a signed beta). All joints at once (the divisions are
+  /// the cost), then the lines in joint order.
+  void add_acceleration(const Sample& p, double lam, double inv2ds, const JointArray& c,
+                        double& xcap) {
+    const JointArray alpha = p.ddq.array() * (1.0 - lam) - p.dq.array() * inv2ds;
+    const JointArray beta = p.ddq.array() * lam + p.dq.array() * inv2ds;
+    const JointArray abs_beta = beta.abs();
+    const JointArray offset = c / abs_beta;
+    const JointArray slope = -alpha / beta;
+    const JointArray degenerate_bound = 1e-13 * alpha.abs();
+    // Local counts: stores into the line arrays could alias the members for the compiler.
+    std::size_t nu = upper_.n;
+    std::size_t nl = lower_.n;
+    for (int j = 0; j < kNumJoints; ++j) {
+      if (abs_beta[j] <= degenerate_bound[j]) {
+        if (alpha[j] != 0.0) xcap = std::min(xcap, c[j] / std::abs(alpha[j]));
+        continue;
+      }
+      upper_.p[nu] = offset[j];
+      upper_.slope[nu] = slope[j];
+      ++nu;
+      lower_.p[nl] = -offset[j];
+      lower_.slope[nl] = slope[j];
+      ++nl;
     }
-    const Line hi{c / beta, -alpha / beta};
-    const Line lo{-c / beta, -alpha / beta};
-    if (beta > 0.0) {
-      upper_.push_back(hi);
-      lower_.push_back(lo);
-    } else {
-      upper_.push_back(lo);
-      lower_.push_back(hi);
-    }
+    upper_.n = nu;
+    lower_.n = nl;
   }
 
   const JointSpline& spline_;
   const RetimeOptions& o_;
   Grid g_;
   std::vector<double> acc_scale_, vel_scale_, kmin_, kmax_, b_;
-  std::vector<std::vector<Cut>> cuts_;  // per interval
-  bool solved_ = false;                 // a full pass has run
-  std::vector<char> dirty_;             // per interval: lines changed since the last pass
+  std::vector<CutList> cuts_;  // per interval
+  std::vector<Cut> cut_pool_;  // every interval's cuts
+  bool solved_ = false;        // a full pass has run
+  std::vector<char> dirty_;    // per interval: lines changed since the last pass
   std::vector<std::size_t> dirty_list_;
   std::vector<char> k_changed_;  // per grid point: K_i changed in this pass
   std::vector<Passed> passed_;   // per interval
-  std::vector<Line> lower_, upper_;
+  // The current interval's constraint lines (build_lines), and room for the K lines.
+  LineSet<(3 + kMaxCuts) * kNumJoints + 1> lower_;
+  LineSet<(3 + kMaxCuts) * (kNumJoints + 1) + 1> upper_;
   bool end_law_[2] = {false, false};
   double end_cap_[2] = {kInf, kInf};
   double end_acc_[2] = {0.0, 0.0};
@@ -1126,7 +1272,7 @@ RetimeResult retime_impl(const Trajectory& path, const RetimeOptions& o,
   const double duration = t[n];
   const auto samples_1khz = static_cast<std::size_t>(std::floor(duration / 1e-3));
   double v1k = 0.0, a1k = 0.0, tcp1k = 0.0, j1k = 0.0;
-  JointVector prev_acc = JointVector::Zero();
+  JointArray prev_acc = JointArray::Zero();
   double prev_time = 0.0;
   // Process segments: the segment into waypoint k + 1 when its process flag is set; all segments
   // when no waypoint carries the flag.
@@ -1142,16 +1288,15 @@ RetimeResult retime_impl(const Trajectory& path, const RetimeOptions& o,
     const double time = k <= samples_1khz ? static_cast<double>(k) * 1e-3 : duration;
     double s = 0.0;
     const auto [sd, a] = state_at(time, s);
-    for (int j = 0; j < kNumJoints; ++j) {
-      v1k = std::max(v1k, std::abs(dqs[j] * sd) / o.max_velocity[j]);
-      const double acc = dqs[j] * a + ddqs[j] * sd * sd;
-      a1k = std::max(a1k, std::abs(acc) / o.max_acceleration[j]);
-      if (o.max_jerk && k > 0 && time > prev_time) {
-        const double jr = std::abs(acc - prev_acc[j]) / (time - prev_time) / (*o.max_jerk)[j];
-        j1k = std::max(j1k, jr);
-      }
-      prev_acc[j] = acc;
+    // All joints at once (the maxima do not depend on the joint order).
+    v1k = std::max(v1k, ((dqs.array() * sd).abs() / o.max_velocity.array()).maxCoeff());
+    const JointArray acc = dqs.array() * a + ddqs.array() * sd * sd;
+    a1k = std::max(a1k, (acc.abs() / o.max_acceleration.array()).maxCoeff());
+    if (o.max_jerk && k > 0 && time > prev_time) {
+      const JointArray jr = (acc - prev_acc).abs() / (time - prev_time) / o.max_jerk->array();
+      j1k = std::max(j1k, jr.maxCoeff());
     }
+    prev_acc = acc;
     prev_time = time;
     if (o.max_tcp_speed) {
       o.robot->chain().jacobian(qs, ws, J);

@@ -37,15 +37,20 @@ double to_ipopt_bound(double b) {
 
 class IpoptAdapter final : public Ipopt::TNLP {
  public:
-  IpoptAdapter(const ProblemSetup& setup, Evaluator& evaluator)
-      : setup_(setup), evaluator_(evaluator), x_(setup.x0) {}
+  /// Takes the patterns of `setup` away once Ipopt has copied them (a few MB at N = 10 000).
+  IpoptAdapter(ProblemSetup& setup, Evaluator& evaluator)
+      : setup_(setup),
+        evaluator_(evaluator),
+        nnz_jacobian_(setup.jacobian.size()),
+        nnz_hessian_(setup.use_hessian ? setup.hessian.size() : 0),
+        x_(setup.x0) {}
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac_g, Index& nnz_h_lag,
                     IndexStyleEnum& index_style) override {
     n = setup_.n;
     m = setup_.m;
-    nnz_jac_g = setup_.jacobian.size();
-    nnz_h_lag = setup_.use_hessian ? setup_.hessian.size() : 0;
+    nnz_jac_g = nnz_jacobian_;
+    nnz_h_lag = nnz_hessian_;
     index_style = C_STYLE;
     return true;
   }
@@ -91,11 +96,13 @@ class IpoptAdapter final : public Ipopt::TNLP {
   bool eval_jac_g(Index /*n*/, const Number* x, bool new_x, Index m, Index nele_jac, Index* iRow,
                   Index* jCol, Number* values) override {
     if (values == nullptr) {
-      // Structure call (once): copy the pattern asked for during setup.
+      // Structure call (once): copy the pattern asked for during setup, then drop it.
+      if (setup_.jacobian.size() != nele_jac) return false;
       for (Index k = 0; k < nele_jac; ++k) {
         iRow[k] = setup_.jacobian.rows[static_cast<std::size_t>(k)];
         jCol[k] = setup_.jacobian.cols[static_cast<std::size_t>(k)];
       }
+      setup_.jacobian = SparsityPattern{};
       return true;
     }
     if (m == 0 || nele_jac == 0) return true;
@@ -107,10 +114,12 @@ class IpoptAdapter final : public Ipopt::TNLP {
               Number* values) override {
     if (!setup_.use_hessian) return false;  // not called in limited-memory mode
     if (values == nullptr) {
+      if (setup_.hessian.size() != nele_hess) return false;
       for (Index k = 0; k < nele_hess; ++k) {
         iRow[k] = setup_.hessian.rows[static_cast<std::size_t>(k)];
         jCol[k] = setup_.hessian.cols[static_cast<std::size_t>(k)];
       }
+      setup_.hessian = SparsityPattern{};
       return true;
     }
     if (nele_hess == 0) return true;
@@ -138,8 +147,10 @@ class IpoptAdapter final : public Ipopt::TNLP {
   const Eigen::VectorXd& g() const { return g_; }
 
  private:
-  const ProblemSetup& setup_;
+  ProblemSetup& setup_;
   Evaluator& evaluator_;
+  Index nnz_jacobian_;
+  Index nnz_hessian_;
   bool finalized_ = false;
   Eigen::VectorXd x_;
   double objective_ = std::numeric_limits<double>::quiet_NaN();
@@ -219,7 +230,7 @@ class IpoptSolver final : public NlpSolver {
   SolveResult solve(NonlinearProgram& problem, const SolverOptions& options) override {
     const std::int64_t start = now_ns();
     check_options(options);
-    const ProblemSetup setup = setup_problem(problem, options);
+    ProblemSetup setup = setup_problem(problem, options);
 
     // Without a console journal Ipopt has nowhere to print, whatever happens (option errors
     // included); one is created only when output was asked for.

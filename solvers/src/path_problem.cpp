@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -104,6 +105,10 @@ PathProblem::PathProblem(const RobotModel& model, const std::vector<Isometry3>& 
     misuse(std::to_string(6 * (n_ - 1)) + " step-row flags (or none)",
            std::to_string(o_.step_rows.size()));
   }
+  if (!o_.joint_bounds.empty() && o_.joint_bounds.size() != static_cast<std::size_t>(6 * n_)) {
+    misuse(std::to_string(6 * n_) + " joint-bound flags (or none)",
+           std::to_string(o_.joint_bounds.size()));
+  }
   for (int i = 0; i < 6 * (n_ - 1); ++i) {
     if (o_.step_rows.empty() || o_.step_rows[static_cast<std::size_t>(i)] != 0) {
       step_rows_.push_back(i);
@@ -190,6 +195,15 @@ Bounds PathProblem::variable_bounds() const {
   for (int k = 0; k < n_; ++k) {
     b.lower.segment<6>(6 * k) = lim.lower;
     b.upper.segment<6>(6 * k) = lim.upper;
+  }
+  if (!o_.joint_bounds.empty()) {
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < 6 * n_; ++i) {
+      if (o_.joint_bounds[static_cast<std::size_t>(i)] == 0) {
+        b.lower[i] = -kInf;
+        b.upper[i] = kInf;
+      }
+    }
   }
   return b;
 }
@@ -285,15 +299,19 @@ void PathProblem::kinematics(const JointVector& q, Kin& k) const {
   k.w = ws.X_BL[4] * w_L5_;
   k.n = ws.X_BL[0].linear() * n_L1_;
   k.shoulder = k.n.dot(k.w - ws.X_BL[0].translation());
-  for (int j = 0; j < 6; ++j) {
-    const Vector3 zj = ws.X_BL[static_cast<std::size_t>(j)].linear().col(2);
-    const Vector3 oj = ws.X_BL[static_cast<std::size_t>(j)].translation();
-    const auto u = static_cast<std::size_t>(j);
-    k.zj[u] = zj;
-    k.cp[u] = zj.cross(k.p - oj);
-    k.cz[u] = zj.cross(k.z);
-    k.cx[u] = zj.cross(k.x);
-    k.cw[u] = j <= 4 ? Vector3(zj.cross(k.w - oj)) : Vector3::Zero();
+  for (std::size_t j = 0; j < 6; ++j) {
+    k.zj[j] = ws.X_BL[j].linear().col(2);
+    k.oj[j] = ws.X_BL[j].translation();
+  }
+}
+
+void PathProblem::columns(const Kin& k, KinColumns& c) {
+  for (std::size_t j = 0; j < 6; ++j) {
+    const Vector3& zj = k.zj[j];
+    c.cp[j] = zj.cross(k.p - k.oj[j]);
+    c.cz[j] = zj.cross(k.z);
+    c.cx[j] = zj.cross(k.x);
+    c.cw[j] = j <= 4 ? Vector3(zj.cross(k.w - k.oj[j])) : Vector3::Zero();
   }
 }
 
@@ -380,6 +398,8 @@ bool PathProblem::objective_gradient(ConstVectorRef x, bool new_x, VectorRef g) 
   for (int k = 0; k < n_; ++k) {
     const auto u = static_cast<std::size_t>(k);
     const Kin& kk = kin_[u];
+    KinColumns c;
+    columns(kk, c);
     const double q5 = x[6 * k + 4];
     const double q3 = x[6 * k + 2];
     g[6 * k + 4] += penalty(w.wrist, w.wrist_scale, std::sin(q5)).d1 * std::cos(q5);
@@ -387,9 +407,9 @@ bool PathProblem::objective_gradient(ConstVectorRef x, bool new_x, VectorRef g) 
     const double ds = penalty(w.shoulder, w.shoulder_scale, kk.shoulder).d1;
     for (int j = 0; j < 6; ++j) {
       const auto v = static_cast<std::size_t>(j);
-      double gj = -w.tilt * z_hat_[u].dot(kk.cz[v]) - w.rotation * x_hat_[u].dot(kk.cx[v]);
+      double gj = -w.tilt * z_hat_[u].dot(c.cz[v]) - w.rotation * x_hat_[u].dot(c.cx[v]);
       // The shoulder distance does not depend on q1 (the plane turns with the arm).
-      if (j >= 1) gj += ds * kk.n.dot(kk.cw[v]);
+      if (j >= 1) gj += ds * kk.n.dot(c.cw[v]);
       g[6 * k + j] += gj;
     }
   }
@@ -456,6 +476,8 @@ bool PathProblem::jacobian_values(ConstVectorRef x, bool new_x, VectorRef values
   for (int k = 0; k < n_; ++k) {
     const auto u = static_cast<std::size_t>(k);
     const Kin& kk = kin_[u];
+    KinColumns c;
+    columns(kk, c);
     const Vector3 err = kk.p - p_hat_[u];
     for (int i = 0; i < r; ++i) {
       const Row kind = kinds_[static_cast<std::size_t>(i)];
@@ -464,31 +486,31 @@ bool PathProblem::jacobian_values(ConstVectorRef x, bool new_x, VectorRef values
         double d = 0.0;
         switch (kind) {
           case Row::kPosX:
-            d = kk.cp[v].x();
+            d = c.cp[v].x();
             break;
           case Row::kPosY:
-            d = kk.cp[v].y();
+            d = c.cp[v].y();
             break;
           case Row::kPosZ:
-            d = kk.cp[v].z();
+            d = c.cp[v].z();
             break;
           case Row::kPosBall:
-            d = err.dot(kk.cp[v]) / o_.position_tolerance;
+            d = err.dot(c.cp[v]) / o_.position_tolerance;
             break;
           case Row::kTiltX:
-            d = x_hat_[u].dot(kk.cz[v]);
+            d = x_hat_[u].dot(c.cz[v]);
             break;
           case Row::kTiltY:
-            d = y_hat_[u].dot(kk.cz[v]);
+            d = y_hat_[u].dot(c.cz[v]);
             break;
           case Row::kTiltCone:
-            d = z_hat_[u].dot(kk.cz[v]);
+            d = z_hat_[u].dot(c.cz[v]);
             break;
           case Row::kRotY:
-            d = y_hat_[u].dot(kk.cx[v]);
+            d = y_hat_[u].dot(c.cx[v]);
             break;
           case Row::kRotCone:
-            d = x_hat_[u].dot(kk.cx[v]);
+            d = x_hat_[u].dot(c.cx[v]);
             break;
           case Row::kClearance:
             d = clr_grad_[u][j];
@@ -514,6 +536,8 @@ bool PathProblem::hessian_values(ConstVectorRef x, bool new_x, double sigma, Con
   for (int k = 0; k < n_; ++k) {
     const auto u = static_cast<std::size_t>(k);
     const Kin& kk = kin_[u];
+    KinColumns c;
+    columns(kk, c);
     const Vector3 err = kk.p - p_hat_[u];
     // Multiplier vectors of the terms v . p, v . z, v . x, and the Gauss-Newton factor of the
     // squared position error.
@@ -558,19 +582,19 @@ bool PathProblem::hessian_values(ConstVectorRef x, bool new_x, double sigma, Con
     }
     std::array<Vector3, 6> t;  // c_j x v summed over the families
     for (std::size_t j = 0; j < 6; ++j) {
-      t[j] = kk.cp[j].cross(vp) + kk.cz[j].cross(vz) + kk.cx[j].cross(vx);
+      t[j] = c.cp[j].cross(vp) + c.cz[j].cross(vz) + c.cx[j].cross(vx);
     }
     const Penalty sh = penalty(w.shoulder, w.shoulder_scale, kk.shoulder);
     std::array<double, 6> gs{};  // shoulder distance gradient (0 for joint 1)
-    for (std::size_t j = 1; j < 6; ++j) gs[j] = kk.n.dot(kk.cw[j]);
+    for (std::size_t j = 1; j < 6; ++j) gs[j] = kk.n.dot(c.cw[j]);
     double block[21];
     for (int a = 0; a < 6; ++a) {
       for (int b = 0; b <= a; ++b) {
         const auto ua = static_cast<std::size_t>(a);
         const auto ub = static_cast<std::size_t>(b);
-        double h = kk.zj[ub].dot(t[ua]) + gn * kk.cp[ua].dot(kk.cp[ub]);
+        double h = kk.zj[ub].dot(t[ua]) + gn * c.cp[ua].dot(c.cp[ub]);
         if (b >= 1) {
-          h += sigma * (sh.d2 * gs[ua] * gs[ub] + sh.d1 * kk.n.dot(kk.zj[ub].cross(kk.cw[ua])));
+          h += sigma * (sh.d2 * gs[ua] * gs[ub] + sh.d1 * kk.n.dot(kk.zj[ub].cross(c.cw[ua])));
         }
         block[block_index(a, b)] = h;
       }

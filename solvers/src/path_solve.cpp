@@ -76,7 +76,6 @@ bool relax_target(const RobotModel& model, const Isometry3& X_FT, double toleran
   return false;
 }
 
-
 int first_singular(const std::vector<WaypointMargins>& m, const std::vector<JointVector>& q,
                    double threshold, std::string& why) {
   if (!(threshold > 0.0)) return -1;
@@ -153,23 +152,24 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
   // Exact position, tilt and Z rotation: 6 equalities on the 6 joints of every waypoint, so each
   // stage-1 solution is an isolated feasible point and the NLP cannot move it (Ipopt returns it
   // after 0 iterations). Skip the back-end and only measure (the check below still runs).
-  const bool isolated = po.position_tolerance == 0.0 && po.tilt_tolerance == 0.0 &&
-                        po.free_z_range == 0.0;
+  const bool isolated =
+      po.position_tolerance == 0.0 && po.tilt_tolerance == 0.0 && po.free_z_range == 0.0;
   const bool exact = o.hessian != HessianMode::kLimitedMemory;
   const std::size_t steps = 6 * (n - 1);
   if (isolated) {
     PathProblem measure(model, targets, q_warm, dt, po, false);
     stats.variables = measure.num_variables();
     stats.constraints = measure.num_constraints();
-    stats.jacobian_nonzeros = 6 * static_cast<int>(n) * measure.rows_per_waypoint() +
-                              2 * measure.step_rows();
+    stats.jacobian_nonzeros =
+        6 * static_cast<int>(n) * measure.rows_per_waypoint() + 2 * measure.step_rows();
     stats.hessian_nonzeros = exact ? 33 * static_cast<int>(n) - 18 : 0;
     stats.step_rows = measure.step_rows();
     stats.objective = 0.0;
     stats.constraint_violation = 0.0;
     stats.solver_status = "not needed";
-    stats.solver_message = "exact position, tilt and Z rotation: the stage-1 joints are the "
-                           "only solution near them";
+    stats.solver_message =
+        "exact position, tilt and Z rotation: the stage-1 joints are the "
+        "only solution near them";
     out.q = q_warm;
     out.margins = measure.margins(out.q);
   }
@@ -212,6 +212,20 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
       pr.step_rows[i] = step_ratio(q_warm, i) >= o.step_row_activation ? 1 : 0;
     }
   }
+  // Joint bounds likewise: left out where the warm start is far from both limits.
+  const JointPositionLimits& limits = model.limits().position;
+  const auto near_limit = [&](const std::vector<JointVector>& q, std::size_t i) {
+    const std::size_t k = i / 6;
+    const auto j = static_cast<Eigen::Index>(i % 6);
+    return std::min(q[k][j] - limits.lower[j], limits.upper[j] - q[k][j]) <
+           o.joint_limit_activation;
+  };
+  const std::size_t joints = 6 * n;
+  pr.joint_bounds.assign(joints, 1);
+  for (std::size_t i = 0; i < joints; ++i) pr.joint_bounds[i] = near_limit(q_warm, i) ? 1 : 0;
+  const auto all_held = [](const std::vector<std::uint8_t>& flags) {
+    return std::all_of(flags.begin(), flags.end(), [](std::uint8_t f) { return f != 0; });
+  };
   constexpr int kMaxRounds = 3;
   SolveResult r;
   for (int round = 1; !isolated && round <= kMaxRounds; ++round) {
@@ -237,18 +251,26 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
       out.q[k] = r.x.segment<6>(6 * static_cast<Eigen::Index>(k));
     }
     out.margins = problem.margins(out.q);
-    if (!succeeded(r.status) || problem.step_rows() == static_cast<int>(steps)) break;
-    // Left-out rows the result came near: hold them (in the last round, all rows) and solve
-    // again from the stage-1 joints, which meet every row.
+    if (!succeeded(r.status) ||
+        (problem.step_rows() == static_cast<int>(steps) && all_held(pr.joint_bounds))) {
+      break;
+    }
+    // Left-out rows or bounds the result came near: hold them (in the last round, all of them)
+    // and solve again from the stage-1 joints, which meet every row and bound.
     bool near = false;
     for (std::size_t i = 0; i < steps && !near; ++i) {
       near = pr.step_rows[i] == 0 && step_ratio(out.q, i) >= o.step_row_activation;
     }
+    for (std::size_t i = 0; i < joints && !near; ++i) {
+      near = pr.joint_bounds[i] == 0 && near_limit(out.q, i);
+    }
     if (!near) break;
+    const bool last = round + 1 == kMaxRounds;
     for (std::size_t i = 0; i < steps; ++i) {
-      if (round + 1 == kMaxRounds || step_ratio(out.q, i) >= o.step_row_activation) {
-        pr.step_rows[i] = 1;
-      }
+      if (last || step_ratio(out.q, i) >= o.step_row_activation) pr.step_rows[i] = 1;
+    }
+    for (std::size_t i = 0; i < joints; ++i) {
+      if (last || near_limit(out.q, i)) pr.joint_bounds[i] = 1;
     }
   }
   if (isolated) {
@@ -284,7 +306,7 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
 }  // namespace
 
 int detail::first_violation(const std::vector<WaypointMargins>& m, const PathProblemOptions& po,
-                    double slack, std::string& why) {
+                            double slack, std::string& why) {
   for (std::size_t k = 0; k < m.size(); ++k) {
     const WaypointMargins& w = m[k];
     std::string r;
@@ -359,6 +381,9 @@ PathSolveResult solve_path(const RobotModel& model, const std::vector<Isometry3>
   if (!(options.check_slack > 0.0)) misuse("check_slack > 0", num(options.check_slack));
   if (!(options.step_row_activation >= 0.0 && options.step_row_activation <= 1.0)) {
     misuse("step_row_activation in [0, 1]", num(options.step_row_activation));
+  }
+  if (!(options.joint_limit_activation >= 0.0)) {
+    misuse("joint_limit_activation >= 0 rad", num(options.joint_limit_activation));
   }
   if (!(options.singular_threshold >= 0.0)) {
     misuse("singular_threshold >= 0", num(options.singular_threshold));
