@@ -334,8 +334,8 @@ double hull_deviation(const TriangleMesh& hull, const TriangleMesh& mesh, double
     const int n = std::max(1, static_cast<int>(std::ceil(edge / spacing)));
     for (int i = 0; i <= n; ++i) {
       for (int j = 0; i + j <= n; ++j) {
-        const Vector3 p = a + (b - a) * (static_cast<double>(i) / n) +
-                          (c - a) * (static_cast<double>(j) / n);
+        const Vector3 p =
+            a + (b - a) * (static_cast<double>(i) / n) + (c - a) * (static_cast<double>(j) / n);
         double d = 1e9;
         for (const Triangle& u : mesh.triangles()) {
           d = std::min(d, (p - closest_on_triangle(p, mv[u[0]], mv[u[1]], mv[u[2]])).norm());
@@ -356,8 +356,8 @@ TEST(Collision, Ur5LinkHullsContainTheirMeshesAndUseOnlyTheirVertices) {
   int checked = 0;
   for (int b = 0; b < static_cast<int>(scene->bodies().size()); ++b) {
     const std::string& name = scene->bodies()[b].name;
-    const auto it = std::find_if(meshes.begin(), meshes.end(),
-                                 [&](const auto& m) { return m.first == name; });
+    const auto it =
+        std::find_if(meshes.begin(), meshes.end(), [&](const auto& m) { return m.first == name; });
     ASSERT_NE(it, meshes.end()) << name;
     const TriangleMesh& mesh = it->second;
     const std::vector<TriangleMesh> hulls = scene->hulls(b);
@@ -376,8 +376,7 @@ TEST(Collision, Ur5LinkHullsContainTheirMeshesAndUseOnlyTheirVertices) {
     double outside = -1e9;
     for (const Triangle& t : hull.triangles()) {
       const Vector3& a = hull.vertices()[t[0]];
-      const Vector3 n =
-          (hull.vertices()[t[1]] - a).cross(hull.vertices()[t[2]] - a).normalized();
+      const Vector3 n = (hull.vertices()[t[1]] - a).cross(hull.vertices()[t[2]] - a).normalized();
       for (const Vector3& v : mesh.vertices()) outside = std::max(outside, n.dot(v - a));
     }
     EXPECT_LT(outside, 1e-9) << name;
@@ -574,7 +573,8 @@ void self_collision_case(const CollisionSceneSpec& spec) {
   for (int i = 0; i < static_cast<int>(query.scene().pairs().size()); ++i) {
     const solvers::PairDistance pd = query.pair_distance(folded, i);
     ASSERT_TRUE(pd.ok && pd.exact) << pd.message;
-    EXPECT_GE(pd.witness.distance, c.worst.distance) << pd.witness.body_a << " vs " << pd.witness.body_b;
+    EXPECT_GE(pd.witness.distance, c.worst.distance)
+        << pd.witness.body_a << " vs " << pd.witness.body_b;
     if (pd.witness.body_a == "forearm_link" && pd.witness.body_b == "shoulder_link") {
       EXPECT_LT(pd.witness.distance, -0.01);
     }
@@ -785,6 +785,102 @@ TEST(Collision, SolverHookReusesBoundsOnlyWhereTheyProveTheFreshAnswer) {
   }
   EXPECT_EQ(calls, 200);
   EXPECT_GT(reported, 200);  // the tool is near the part and the arm near itself
+}
+
+TEST(Collision, QueryShortcutsNeverSkipAPairThatAttainsTheMinimum) {
+  // query() orders the pairs by the witness points of earlier answers, skips a pair when its
+  // box gap or its last bound less the relative motion since (only the joints between its two
+  // frames) exceeds the smallest margin so far, and seeds mesh traversals with the last
+  // answer's triangles. Truth: every pair's exact distance (pair_distance without a cutoff, a
+  // fresh CollisionQuery each time: nothing cached). A random walk with small steps (the
+  // bounds of the last configuration prune) and jumps (they must not), link meshes, a part.
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_cylinder(0.015, 0.12)};
+  spec.table_z = -0.05;
+  spec.margin = 0.005;
+  const JointVector q0 = (JointVector() << -0.3, -1.3, 1.5, -1.7, -1.5708, 0.0).finished();
+  spec.part = box_mesh(Vector3(0.3, 0.3, 0.2));
+  const Isometry3 X_BT = ur5().forward(q0);
+  spec.X_BP = Eigen::Translation3d(X_BT.translation() - Vector3(0, 0, 0.12 + 0.1 + 0.012));
+  const auto scene = CollisionScene::build(ur5(), spec);
+  const auto& pairs = scene->pairs();
+  const auto& bodies = scene->bodies();
+  CollisionQuery cached(scene);
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  JointVector q = q0;
+  int queries = 0;
+  int skipped = 0;
+  for (int k = 0; k < 60; ++k) {
+    const double step = k % 10 == 9 ? 0.3 : (k % 2 == 0 ? 0.002 : 0.02);
+    for (int j = 0; j < kNumJoints; ++j) q[j] += step * u(rng);
+    const CellClearance c = cached.query(q);
+    ASSERT_TRUE(c.ok) << c.message;
+    CollisionQuery fresh(scene);
+    double truth = std::numeric_limits<double>::infinity();
+    std::size_t arg = pairs.size();
+    bool touching = false;
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      const solvers::PairDistance d = fresh.pair_distance(q, static_cast<int>(p));
+      ASSERT_TRUE(d.ok && d.exact) << d.message;
+      touching = touching || d.witness.distance <= 0.0;
+      const double m = d.witness.distance - d.witness.required;
+      if (m < truth) {
+        truth = m;
+        arg = p;
+      }
+    }
+    ASSERT_LT(arg, pairs.size());
+    EXPECT_NEAR(c.min_margin, truth, 1e-12) << "step " << k;
+    EXPECT_EQ(c.worst.body_a, bodies[static_cast<std::size_t>(pairs[arg].first)].name) << k;
+    EXPECT_EQ(c.worst.body_b, bodies[static_cast<std::size_t>(pairs[arg].second)].name) << k;
+    EXPECT_EQ(c.collision, touching) << k;
+    skipped += static_cast<int>(pairs.size()) - c.fcl_queries;
+    ++queries;
+  }
+  EXPECT_EQ(queries, 60);
+  // The shortcuts are in use: most pairs are never handed to FCL.
+  EXPECT_GT(skipped, 60 * static_cast<int>(pairs.size()) / 2);
+}
+
+TEST(Collision, ZeroCutoffAsksOnlyForOverlap) {
+  // pair_distance with cutoff 0: a clear pair is pruned with a positive lower bound (never
+  // read as touching), an overlapping pair is measured as without a cutoff.
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_cylinder(0.015, 0.12)};
+  const JointVector q0 = (JointVector() << -0.3, -1.3, 1.5, -1.7, -1.5708, 0.0).finished();
+  spec.part = box_mesh(Vector3(0.3, 0.3, 0.2));
+  const Isometry3 X_BT = ur5().forward(q0);
+  // The tool end 4 mm inside the box top.
+  spec.X_BP = Eigen::Translation3d(X_BT.translation() - Vector3(0, 0, 0.12 + 0.1 - 0.004));
+  const auto scene = CollisionScene::build(ur5(), spec);
+  CollisionQuery query(scene);
+  int clear = 0;
+  int overlapping = 0;
+  for (std::size_t p = 0; p < scene->pairs().size(); ++p) {
+    const int i = static_cast<int>(p);
+    const solvers::PairDistance exact = query.pair_distance(q0, i);
+    const solvers::PairDistance zero = query.pair_distance(q0, i, 0.0);
+    ASSERT_TRUE(exact.ok && zero.ok);
+    ASSERT_TRUE(exact.exact);
+    if (exact.witness.distance > 0.0) {
+      EXPECT_FALSE(zero.exact) << exact.witness.body_a << " " << exact.witness.body_b;
+      EXPECT_GT(zero.witness.distance, 0.0);
+      EXPECT_LE(zero.witness.distance, exact.witness.distance);
+      ++clear;
+    } else {
+      EXPECT_TRUE(zero.exact);
+      EXPECT_EQ(zero.witness.distance, exact.witness.distance);
+      ++overlapping;
+    }
+  }
+  EXPECT_EQ(overlapping, 1);  // the tool in the part
+  EXPECT_GT(clear, 10);
+  const CellClearance c = query.query(q0);
+  EXPECT_TRUE(c.collision);
+  EXPECT_EQ(c.worst.body_a, "tool");
+  EXPECT_EQ(c.worst.body_b, "part");
+  EXPECT_GT(c.penetration_depth, 0.0);
 }
 
 // --- Bad input, determinism ------------------------------------------------------------------

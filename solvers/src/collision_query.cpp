@@ -6,7 +6,6 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
-#include <tuple>
 #include <vector>
 
 #include "collision_internal.hpp"
@@ -318,14 +317,65 @@ struct FastPath {
   }
 };
 
-/// Distance of two pieces. With a finite `cutoff` (m, > 0) FCL starts from it as its best
+/// The triangles a shape pair's last exact answer came from, tried first next time (consecutive
+/// queries are near each other): `a` in the first mesh (P in piece_distance), `b` in the second
+/// for mesh–mesh pairs; −1: none.
+struct PieceHint {
+  int a = -1;
+  int b = -1;
+  /// The witness points of the last exact answer at a positive distance, in the frames of the
+  /// first and the second piece: points of the two geometries, so their distance at any q is an
+  /// upper bound on the pieces' distance.
+  bool has_points = false;
+  Vector3 p_a = Vector3::Zero();
+  Vector3 p_b = Vector3::Zero();
+};
+
+/// FCL's triangle–triangle distance (the leaf test of its mesh–mesh traversal) of triangle `ia`
+/// of P and `ib` of Q, Q posed in P by X_PQ; the closest points in P. −1 for a bad index.
+template <typename BV>
+double triangle_pair_distance(const fcl::CollisionGeometryd& P, const fcl::CollisionGeometryd& Q,
+                              const fcl::Transform3d& X_PQ, int ia, int ib, Vector3& p_P,
+                              Vector3& q_P) {
+  const auto& mp = static_cast<const fcl::BVHModel<BV>&>(P);
+  const auto& mq = static_cast<const fcl::BVHModel<BV>&>(Q);
+  if (ia < 0 || ia >= mp.num_tris || ib < 0 || ib >= mq.num_tris) return -1.0;
+  const fcl::Triangle& s = mp.tri_indices[ia];
+  const fcl::Triangle& t = mq.tri_indices[ib];
+  return fcl::detail::TriangleDistance<double>::triDistance(
+      mp.vertices[s[0]], mp.vertices[s[1]], mp.vertices[s[2]], mq.vertices[t[0]], mq.vertices[t[1]],
+      mq.vertices[t[2]], X_PQ, p_P, q_P);
+}
+
+double triangle_pair_distance(const CollisionPiece& P, const CollisionPiece& Q,
+                              const fcl::Transform3d& X_PQ, const PieceHint& h, Vector3& p_P,
+                              Vector3& q_P) {
+  if (P.geometry->getNodeType() != Q.geometry->getNodeType()) return -1.0;
+  switch (P.geometry->getNodeType()) {
+    case fcl::BV_OBBRSS:
+      return triangle_pair_distance<fcl::OBBRSSd>(*P.geometry, *Q.geometry, X_PQ, h.a, h.b, p_P,
+                                                  q_P);
+    case fcl::BV_RSS:
+      return triangle_pair_distance<fcl::RSSd>(*P.geometry, *Q.geometry, X_PQ, h.a, h.b, p_P, q_P);
+    case fcl::BV_kIOS:
+      return triangle_pair_distance<fcl::kIOSd>(*P.geometry, *Q.geometry, X_PQ, h.a, h.b, p_P, q_P);
+    default:
+      return -1.0;
+  }
+}
+
+/// Distance of two pieces. With a finite `cutoff` (m, ≥ 0) FCL starts from it as its best
 /// distance so far and prunes every subtree that cannot come closer: the answer is exact when
 /// below the cutoff, else `bounded` is set and the returned distance is a lower bound ≥ cutoff.
-/// `fast` (may be null) runs mesh–primitive pairs through ShapeMeshDistance, `hint` (in/out)
-/// is the triangle that pair's last exact answer came from.
+/// A cutoff of 0 asks only whether the pieces overlap: a non-overlapping pair is then bounded
+/// with a bound > 0 (only node pairs at bound 0 are opened), an overlapping one measured.
+/// `fast` (may be null) runs mesh–primitive pairs through ShapeMeshDistance; `hint` (in/out, may
+/// be null) holds the triangles of that pair's last exact answer: tried first (mesh–primitive:
+/// ShapeMeshDistance; mesh–mesh: its distance seeds FCL's traversal as the best so far, so the
+/// traversal only opens node pairs that can beat it — the same minimum over the triangle pairs).
 PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const CollisionPiece& B,
                            const Isometry3& X_BB, double cutoff, bool& bounded, FastPath* fast,
-                           int* hint) {
+                           PieceHint* hint) {
   bounded = false;
   PieceResult r;
   // FCL has BVH–shape distance but not shape–BVH: put the mesh first and swap back.
@@ -334,18 +384,20 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
   const CollisionPiece& Q = swap ? A : B;
   const Isometry3& X_P = swap ? X_BB : X_BA;
   const Isometry3& X_Q = swap ? X_BA : X_BB;
+  // Everything at a bound ≥ prune_at is pruned: for cutoff 0 the smallest positive double, so
+  // that only overlaps (distance 0) are measured.
+  const double prune_at = cutoff > 0.0 ? cutoff : std::numeric_limits<double>::denorm_min();
   ShapeMeshDistance::Result f;
-  // cutoff 0 asks for overlaps only: FCL's traversal below measures them.
-  if (fast != nullptr && fast->enabled && P.is_bvh && !Q.is_bvh && cutoff > 0.0 &&
-      shape_mesh_distance(fast->smd, P, X_P, Q, X_Q, cutoff, hint != nullptr ? *hint : -1,
+  if (fast != nullptr && fast->enabled && P.is_bvh && !Q.is_bvh &&
+      shape_mesh_distance(fast->smd, P, X_P, Q, X_Q, prune_at, hint != nullptr ? hint->a : -1,
                           fast->solver, f)) {
     if (f.outcome == ShapeMeshDistance::Outcome::kBounded) {
       bounded = true;
-      r.distance = f.distance;  // ≥ cutoff
+      r.distance = f.distance;  // ≥ prune_at
       return r;
     }
     if (f.outcome == ShapeMeshDistance::Outcome::kExact) {
-      if (hint != nullptr) *hint = f.triangle;
+      if (hint != nullptr) hint->a = f.triangle;
       const Vector3 p_p = X_P * f.p_M;
       const Vector3 p_q = X_P * f.p_K;
       const Vector3 v = p_q - p_p;
@@ -360,24 +412,49 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
   }
   fcl::DistanceRequestd request(true, true, 0.0, 0.0, kGjkTolerance, kGjkSolver);
   fcl::DistanceResultd result;
-  const bool use_cutoff = cutoff > 0.0 && cutoff < kInf;
+  const bool use_cutoff = prune_at < kInf;
   // A mesh traversal starts from the cutoff as its best distance (FCL's distance() does not
   // reset the result) and prunes what cannot come closer; two primitives are one GJK either
   // way, and their distance above the cutoff is kept as the (tighter) bound.
-  if (use_cutoff && P.is_bvh) result.min_distance = cutoff;
+  if (use_cutoff && P.is_bvh) result.min_distance = prune_at;
+  // Mesh–mesh: the last answer's triangle pair, when closer, is the best so far instead.
+  double seed = kInf;
+  Vector3 seed_p = Vector3::Zero();
+  Vector3 seed_q = Vector3::Zero();
+  if (hint != nullptr && P.is_bvh && Q.is_bvh && hint->a >= 0) {
+    const fcl::Transform3d X_PQ = X_P.inverse(Eigen::Isometry) * X_Q;
+    const double d = triangle_pair_distance(P, Q, X_PQ, *hint, seed_p, seed_q);
+    if (d > 0.0 && d < prune_at && d < result.min_distance) {
+      seed = d;
+      result.min_distance = d;
+    }
+  }
   fcl::distance(P.geometry.get(), X_P, Q.geometry.get(), X_Q, request, result);
   if (result.min_distance == std::numeric_limits<double>::max()) {
     r.ok = false;
     return r;
   }
-  if (use_cutoff && result.min_distance >= cutoff) {
+  if (use_cutoff && result.min_distance >= prune_at) {
     bounded = true;
-    r.distance = result.min_distance;  // ≥ cutoff
+    r.distance = result.min_distance;  // ≥ prune_at
     return r;
   }
   Vector3 p_p = result.nearest_points[0];
   Vector3 p_q = result.nearest_points[1];
   double d = result.min_distance;
+  if (seed < kInf) {
+    if (d < seed) {  // FCL found a closer triangle pair (its points are in Base)
+      hint->a = result.b1;
+      hint->b = result.b2;
+    } else {  // nothing beats the seed: it is the answer
+      d = seed;
+      p_p = X_P * seed_p;
+      p_q = X_P * seed_q;
+    }
+  } else if (hint != nullptr && P.is_bvh && Q.is_bvh && d > 0.0) {
+    hint->a = result.b1;
+    hint->b = result.b2;
+  }
   Vector3 n = Vector3::Zero();
   if (d > 0.0) {
     const Vector3 v = p_q - p_p;
@@ -440,11 +517,28 @@ struct CollisionQuery::State {
   std::vector<Vector3> aabb_h;  // per piece: world AABB half extents
   std::vector<unsigned> stamp;  // per body: configuration stamp of its pieces' poses
   FastPath fast;
-  /// Per shape pair (ia · pieces + ib): the triangle of the last exact mesh–primitive answer,
-  /// tried first next time (consecutive queries are near each other).
-  std::vector<int> hint;
-  /// query(): pair order and lower bounds, reused.
-  std::vector<std::tuple<double, int, double>> order;  // (gap − required, pair, gap)
+  /// Per shape pair (ia · pieces + ib): the triangles of the last exact answer, tried first
+  /// next time (consecutive queries are near each other).
+  std::vector<PieceHint> hint;
+  /// Per pair: the configuration of its last evaluation and a lower bound on its distance there
+  /// (exact, or the bound that pruned it; −inf: none). At q, less relative_motion from there, it
+  /// is a lower bound at q too: query() skips the pair when that exceeds the smallest margin.
+  std::vector<JointVector> last_q;
+  std::vector<double> last_bound;
+  /// A lower bound on the distance of pair `pair` at the current q from its last evaluation.
+  double cached_lower_bound(int pair) const {
+    const auto k = static_cast<std::size_t>(pair);
+    if (!(last_bound[k] > -kInf)) return -kInf;
+    return last_bound[k] - relative_motion(pair, q - last_q[k]);
+  }
+  /// query(): pair order and bounds, reused.
+  struct Order {
+    double gap_margin;  // bounding-box gap − required (a lower bound on the margin)
+    double gap;
+    int pair;
+    double key;  // sort key
+  };
+  std::vector<Order> order;
   unsigned current = 1;
   JointVector q = JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
 
@@ -558,6 +652,24 @@ struct CollisionQuery::State {
     return gap;
   }
 
+  /// An upper bound on the distance of body pair `pair` at the current q from the hints' witness
+  /// points alone (+inf when none of its shape pairs has them): query() measures the probably
+  /// closest pair first, so that its margin prunes the others from the start.
+  double pair_hint_bound(int pair) {
+    const CollisionPairInfo& pi = scene->pair_info[pair];
+    update_body(pi.a);
+    update_body(pi.b);
+    double ub = kInf;
+    for (int ia : scene->bodies[pi.a].pieces) {
+      for (int ib : scene->bodies[pi.b].pieces) {
+        const PieceHint& h = hint[static_cast<std::size_t>(ia) * scene->pieces.size() +
+                                  static_cast<std::size_t>(ib)];
+        if (h.has_points) ub = std::min(ub, (X_B[ia] * h.p_a - X_B[ib] * h.p_b).norm());
+      }
+    }
+    return ub;
+  }
+
   /// Distance of body pair `pair` at the current q, reduced over shape pairs. Shape pairs whose
   /// bounding boxes are at least `cutoff` apart are skipped; the returned distance is then a
   /// lower bound ≥ cutoff (exact whenever it is below cutoff). `evaluations` counts FCL calls.
@@ -579,8 +691,8 @@ struct CollisionQuery::State {
         ++evaluations;
         const double piece_cutoff = std::min(cutoff, best.distance);
         bool bounded = false;
-        const std::size_t slot = static_cast<std::size_t>(ia) * scene->pieces.size() +
-                                 static_cast<std::size_t>(ib);
+        const std::size_t slot =
+            static_cast<std::size_t>(ia) * scene->pieces.size() + static_cast<std::size_t>(ib);
         PieceResult r = piece_distance(scene->pieces[ia], X_B[ia], scene->pieces[ib], X_B[ib],
                                        piece_cutoff, bounded, &fast, &hint[slot]);
         if (bounded) {
@@ -595,6 +707,12 @@ struct CollisionQuery::State {
           bad.ok = false;
           return bad;
         }
+        if (r.distance > 0.0) {
+          PieceHint& h = hint[slot];
+          h.has_points = true;
+          h.p_a = X_B[ia].inverse(Eigen::Isometry) * r.p_a;
+          h.p_b = X_B[ib].inverse(Eigen::Isometry) * r.p_b;
+        }
         if (r.distance < best.distance) best = r;
       }
     }
@@ -603,6 +721,9 @@ struct CollisionQuery::State {
       best.n_ab.setZero();
       best.bound_only = true;
     }
+    const auto k = static_cast<std::size_t>(pair);
+    last_q[k] = q;
+    last_bound[k] = best.distance;
     return best;
   }
 
@@ -625,11 +746,17 @@ struct CollisionQuery::State {
     return w;
   }
 
-  /// Bound on how far any point of a body moves along q0 → q1 (m).
-  double motion(int body, const JointVector& dq) const {
-    const CollisionBody& b = scene->bodies[body];
+  /// Bound on how much the distance of pair `pair` changes along the joint-linear motion
+  /// q → q + dq (m). The distance depends only on the pose of body a (on the later frame) in
+  /// the frame of body b, which only the joints between the two frames move: a point of a moves
+  /// in b's frame at most Σ_j |dq_j| reach_a[j] over those joints (reach: the bound on its
+  /// distance from joint j's axis, in every configuration).
+  double relative_motion(int pair, const JointVector& dq) const {
+    const CollisionPairInfo& pi = scene->pair_info[pair];
+    const CollisionBody& a = scene->bodies[pi.a];
+    const int first = scene->bodies[pi.b].info.frame + 1;  // 0 for a static body b
     double m = 0.0;
-    for (int j = 0; j < kNumJoints; ++j) m += std::abs(dq[j]) * b.reach[j];
+    for (int j = std::max(first, 0); j <= a.info.frame; ++j) m += std::abs(dq[j]) * a.reach[j];
     return m;
   }
 };
@@ -644,8 +771,10 @@ CollisionQuery::CollisionQuery(std::shared_ptr<const CollisionScene> scene)
   s.aabb_c.assign(n, Vector3::Zero());
   s.aabb_h.assign(n, Vector3::Zero());
   s.stamp.assign(s.scene->bodies.size(), 0U);
-  s.hint.assign(n * n, -1);
+  s.hint.assign(n * n, PieceHint{});
   s.order.reserve(s.scene->pair_info.size());
+  s.last_q.assign(s.scene->pair_info.size(), JointVector::Zero());
+  s.last_bound.assign(s.scene->pair_info.size(), -kInf);
   // Static pieces: posed once.
   for (std::size_t i = 0; i < n; ++i) {
     const CollisionPiece& p = s.scene->pieces[i];
@@ -677,8 +806,7 @@ bool CollisionQuery::evaluate(const JointVector& q, double activation,
   for (int p = 0; p < n_pairs; ++p) {
     const auto k = static_cast<std::size_t>(p);
     if (!fresh) {
-      const CollisionPairInfo& pi = s.scene->pair_info[k];
-      const double moved = entry.bound[k] - s.motion(pi.a, dq) - s.motion(pi.b, dq);
+      const double moved = entry.bound[k] - s.relative_motion(p, dq);
       if (moved >= activation) {  // still provably not within the activation distance
         s.hook_bound[k] = moved;
         continue;
@@ -713,15 +841,33 @@ CellClearance CollisionQuery::query(const JointVector& q) {
   c.min_margin = kInf;
   int best_pair = -1;
   PieceResult best;
-  // Closest pairs first (by their bounding-box gap less the margin), so that the smallest
-  // margin is known early and prunes the rest; the result does not depend on the order.
+  // Closest pairs first, so that the smallest margin is known early and prunes the rest; the
+  // result does not depend on the order. The order: the margin the hints prove reachable (an
+  // upper bound) where known, else the lower bound on the margin. Hints are only evaluated
+  // while a pair's lower bound is below the smallest upper bound so far.
   s.order.clear();
   for (int p = 0; p < static_cast<int>(s.scene->pair_info.size()); ++p) {
-    const double gap = s.pair_gap(p);
-    s.order.emplace_back(gap - s.scene->pair_info[p].required, p, gap);
+    // The box gap and the last evaluation less the motion since: both lower bounds.
+    const double gap = std::max(s.pair_gap(p), s.cached_lower_bound(p));
+    s.order.push_back({gap - s.scene->pair_info[p].required, gap, p, 0.0});
   }
-  std::sort(s.order.begin(), s.order.end());
-  for (const auto& [gap_margin, p, gap] : s.order) {
+  std::sort(s.order.begin(), s.order.end(), [](const State::Order& x, const State::Order& y) {
+    return x.gap_margin < y.gap_margin || (x.gap_margin == y.gap_margin && x.pair < y.pair);
+  });
+  double upper = kInf;
+  for (State::Order& o : s.order) {
+    o.key = o.gap_margin;
+    if (!(o.gap_margin < upper)) continue;
+    const double ub = s.pair_hint_bound(o.pair) - s.scene->pair_info[o.pair].required;
+    if (ub < kInf) o.key = ub;
+    upper = std::min(upper, ub);
+  }
+  std::stable_sort(s.order.begin(), s.order.end(),
+                   [](const State::Order& x, const State::Order& y) { return x.key < y.key; });
+  for (const State::Order& o : s.order) {
+    const double gap_margin = o.gap_margin;
+    const double gap = o.gap;
+    const int p = o.pair;
     // Provably farther than the smallest margin so far and not touching: skip.
     if (gap_margin > c.min_margin && gap > 0.0) continue;
     const double required = s.scene->pair_info[p].required;
@@ -802,7 +948,7 @@ SegmentClearance CollisionQuery::check_segment(const JointVector& q0, const Join
   const int n_pairs = static_cast<int>(s.scene->pair_info.size());
   for (int p = 0; p < n_pairs; ++p) {
     const CollisionPairInfo& pi = s.scene->pair_info[p];
-    const double M = s.motion(pi.a, dq) + s.motion(pi.b, dq);
+    const double M = s.relative_motion(p, dq);
     bool error = false;
     // Margin (distance − required) at s; a lower bound when ≥ the cutoff.
     bool violated = false;
