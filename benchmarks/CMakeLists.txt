@@ -64,3 +64,11 @@ urcam_set_warnings(bench_path_nlp)
 add_executable(bench_numeric_ik bench_numeric_ik.cpp)
 target_link_libraries(bench_numeric_ik PRIVATE urcam::robots benchmark::benchmark)
 urcam_set_warnings(bench_numeric_ik)
+
+# Jerk-limited retiming of the shared TOPP-RA anchor path through Ipopt (urcam::solvers
+# retime_with_jerk), N = 100 / 1000 / 2400 / 10000, jmax 100 rad/s^3. Run:
+# build/benchmarks/bench_retime_jerk --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+add_executable(bench_retime_jerk bench_retime_jerk.cpp)
+target_compile_definitions(bench_retime_jerk PRIVATE URCAM_SHARED_DATA_DIR="${URCAM_BENCH_SHARED_DATA_DIR}")
+target_link_libraries(bench_retime_jerk PRIVATE urcam::solvers benchmark::benchmark)
+urcam_set_warnings(bench_retime_jerk)

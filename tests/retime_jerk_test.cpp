@@ -117,13 +117,17 @@ TEST(RetimeJerk, AnchorHoldsJerkAt1kHz) {
   ASSERT_TRUE(r.ok()) << r.timing.message;
   const RetimeStats& s = r.timing.stats;
   std::printf(
-      "jerk %g: duration %.6f s (no jerk limit %.6f s), %d Ipopt iterations, %.1f ms; "
+      "jerk %g: duration %.6f s (no jerk limit %.6f s), %d rows, %d Ipopt iterations, %.1f ms; "
       "1 kHz v %.6f a %.6f j %.6f (unlimited: j %.3f), scaled %d\n",
-      kJmax, s.duration, r.warm_start_duration, r.iterations, 1e3 * r.solve_seconds,
-      s.max_velocity_ratio_1khz, s.max_acceleration_ratio_1khz, s.max_jerk_ratio_1khz,
-      plain.stats.max_jerk_ratio_1khz, r.scaled_passes);
+      kJmax, s.duration, r.warm_start_duration, r.constraint_rows, r.iterations,
+      1e3 * r.solve_seconds, s.max_velocity_ratio_1khz, s.max_acceleration_ratio_1khz,
+      s.max_jerk_ratio_1khz, plain.stats.max_jerk_ratio_1khz, r.scaled_passes);
   EXPECT_GE(s.duration, r.warm_start_duration);
   EXPECT_LT(s.duration, 2.0 * r.warm_start_duration);
+  // Not longer than the solve to 1e-6 with midpoint rows in every interval (6.4977 s).
+  EXPECT_LE(s.duration, 6.4978);
+  // Without the inner midpoint rows: 42 728 instead of 56 894 rows (each a KKT row).
+  EXPECT_LT(r.constraint_rows, 45000);
   EXPECT_LE(s.max_velocity_ratio_1khz, 1.0 + 1e-6);
   EXPECT_LE(s.max_acceleration_ratio_1khz, 1.0 + 1e-3);
   EXPECT_LE(s.max_jerk_ratio_1khz, 1.0 + 1e-3);

@@ -14,6 +14,10 @@ namespace {
 
 constexpr int kLambdaCount = 3;
 constexpr double kLambda[kLambdaCount] = {0.0, 0.5, 1.0};
+// Uniform scalings of the solved profile tried before giving up (each divides b by the excess).
+constexpr int kMaxScalePasses = 8;
+// Bisection steps on the scale after the passes (each a retime_with_profile, ~1-4 ms at N = 2400).
+constexpr int kBisectionSteps = 8;
 
 }  // namespace
 
@@ -40,9 +44,14 @@ JerkRetimeProblem::JerkRetimeProblem(const JointSpline& spline, const RetimeOpti
         const double beta = dq[j] * inv2ds + ddq[j] * kLambda[l];
         // With 0 < b <= b* the row is at most |alpha| b*_i + |beta| b*_i+1: rows that cannot
         // reach the limit are left out (most of them), which keeps Ipopt's KKT system small.
+        // Inner intervals get no midpoint row: the acceleration there is within O(ds^2) of the
+        // mean of the two end rows (q' and q'' are smooth in s), the closed-form check of the
+        // output bounds it exactly, and the rows are a quarter fewer (42 728 of 56 894, anchor).
         const double a_s = alpha / o.max_acceleration[j];
         const double b_s = beta / o.max_acceleration[j];
-        if (std::abs(a_s) * start_[i] + std::abs(b_s) * start_[i + 1] > 1.0) {
+        const bool end_interval = i == 0 || i + 1 == n;
+        if ((l != 1 || end_interval) &&
+            std::abs(a_s) * start_[i] + std::abs(b_s) * start_[i + 1] > 1.0) {
           acc_rows_.push_back({static_cast<int>(i), a_s, b_s});
         }
         if (l == 1) {
@@ -290,13 +299,23 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
   so.max_iterations = jerk.max_iterations;
   so.hessian = HessianMode::kExact;
   so.string_options["mu_strategy"] = "adaptive";
+  // The result is scaled to the 1 kHz check anyway, so a looser tolerance than 1e-6 (with an
+  // acceptable level above it) costs no duration: 28 iterations on the anchor at N = 2400 (34 to
+  // 1e-6) and 31 at N = 10 000, each output as short or shorter than the 1e-6 one. (A monotone
+  // barrier from mu 1e-2 with tol 1e-4 takes 19 iterations and gives 5.05 s at N = 2400, but 51
+  // iterations and a 6 % longer trajectory at N = 10 000; see docs/retime.md.)
+  so.number_options["acceptable_tol"] = 10.0 * jerk.tolerance;
+  so.int_options["acceptable_iter"] = 3;
+  // One back-solve per KKT solve unless its residual asks for refinement.
+  so.int_options["min_refinement_steps"] = 0;
   // MUMPS with approximate minimum degree: 6.5 s instead of 10.5 s on the anchor (N = 2400,
-  // 56 894 rows of 2-3 entries each, so the KKT system is ~116 000 wide with the slacks).
+  // then 56 894 rows of 2-3 entries each, so the KKT system was ~116 000 wide with the slacks).
   so.int_options["mumps_pivot_order"] = 0;
   const std::unique_ptr<NlpSolver> ipopt = make_solver("ipopt");
   const SolveResult sr = ipopt->solve(problem, so);
   out.solve_status = sr.status;
   out.iterations = sr.iterations;
+  out.constraint_rows = problem.num_constraints();
   out.solve_seconds = sr.solve_time_seconds;
   if (!succeeded(sr.status)) {
     out.timing.status = RetimeStatus::kInfeasible;
@@ -312,20 +331,51 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
   for (std::size_t i = 1; i + 1 < b.size(); ++i) b[i] = std::min(b[i], w.grid_b[i]);
   out.timing = retime_with_profile(path, options, b);
   // The grid model of the jerk is approximate (the 1 kHz samples see the acceleration steps at
-  // grid points), and the acceleration rows sample each interval at three points. Scaling the
-  // whole profile by c < 1 scales every joint acceleration by c, speed by sqrt(c) and jerk by
-  // about c^1.5 (scaled by the jerk excess itself, which converges in one or two passes), so a
-  // uniform scale makes the output hold the limits (at the cost of time).
-  for (int pass = 0; pass < 4 && out.timing.ok(); ++pass) {
-    const RetimeStats& st = out.timing.stats;
-    const double excess =
-        std::max({st.max_acceleration_ratio, st.max_velocity_ratio * st.max_velocity_ratio,
-                  st.max_jerk_ratio_1khz});
+  // grid points), and the acceleration rows sample each inner interval at its ends only.
+  // Scaling the whole profile by c < 1 scales every joint acceleration by c, speed by sqrt(c)
+  // and jerk by c to c^1.5, so a uniform scale makes the output hold the limits (at the cost of
+  // time).
+  // The jerk across an acceleration step scales like c (the 1 kHz samples straddle the step),
+  // elsewhere like c^1.5: dividing by the excess converges from above in a few passes.
+  const auto excess_of = [](const RetimeStats& st) {
+    return std::max({st.max_acceleration_ratio, st.max_velocity_ratio * st.max_velocity_ratio,
+                     st.max_jerk_ratio_1khz});
+  };
+  const std::vector<double> solved = b;
+  double c_ok = 1.0;   // total scale of `b`
+  double c_bad = 1.0;  // the smallest total scale known to break a limit
+  for (int pass = 0; pass < kMaxScalePasses && out.timing.ok(); ++pass) {
+    const double excess = excess_of(out.timing.stats);
     if (excess <= 1.0) break;
     out.scaled_passes = pass + 1;
-    const double c = (1.0 - 1e-6) / excess;
-    for (double& v : b) v *= c;
+    c_bad = c_ok;
+    c_ok *= (1.0 - 1e-6) / excess;
+    for (std::size_t i = 0; i < b.size(); ++i) b[i] = c_ok * solved[i];
     out.timing = retime_with_profile(path, options, b);
+  }
+  // Dividing by the excess overshoots where the jerk scales like c^1.5 (the anchor at N = 10 000
+  // ended at 0.82 of the jerk limit): bisect the scale between the last profile that holds and
+  // the last that does not. Each step only replaces the output by a faster one that holds.
+  if (out.scaled_passes > 0 && out.timing.ok() && excess_of(out.timing.stats) <= 1.0) {
+    std::vector<double> trial(b.size());
+    for (int k = 0; k < kBisectionSteps && c_bad > c_ok * (1.0 + 1e-4); ++k) {
+      const double c = 0.5 * (c_ok + c_bad);
+      for (std::size_t i = 0; i < b.size(); ++i) trial[i] = c * solved[i];
+      RetimeResult t = retime_with_profile(path, options, trial);
+      if (t.ok() && excess_of(t.stats) <= 1.0) {
+        c_ok = c;
+        out.timing = std::move(t);
+      } else {
+        c_bad = c;
+      }
+    }
+  }
+  if (out.timing.ok() && excess_of(out.timing.stats) > 1.0) {
+    // Never hand out a profile that breaks a limit (retime_with_profile reports, not enforces).
+    out.timing.status = RetimeStatus::kInfeasible;
+    out.timing.message = "jerk-limited retiming: the profile still exceeds a limit by a factor " +
+                         std::to_string(excess_of(out.timing.stats)) + " after " +
+                         std::to_string(kMaxScalePasses) + " uniform scalings";
   }
   return out;
 }

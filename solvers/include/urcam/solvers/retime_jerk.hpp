@@ -7,7 +7,8 @@
 ///   minimise  T(b) = sum_i 2 ds / (sqrt(b_i) + sqrt(b_i+1))
 ///   subject to 0 < b_i <= b*_i                    (b* = urcam::retime's time-optimal profile:
 ///                                                  velocity and TCP-speed caps, warm start)
-///              |q'(s) a_i + q''(s) b(s)| <= amax  at s_i, the midpoint and s_i+1 of interval i
+///              |q'(s) a_i + q''(s) b(s)| <= amax  at s_i and s_i+1 of interval i (and at the
+///                                                  midpoint of the two end intervals)
 ///              |A_i - A_i-1| sqrt(b_i) / ds <= (1 - margin) jmax   at the inner grid points,
 ///              sqrt(2) |A_0| sqrt(b_1) / ds <= (1 - margin) jmax   (and the same at the end),
 ///
@@ -16,9 +17,9 @@
 /// Exact first and second derivatives (tridiagonal Hessian). The result is timed and checked
 /// by urcam::retime_with_profile: closed-form velocity and acceleration, and the jerk sampled at
 /// 1 kHz (RetimeStats::max_jerk_ratio_1khz). The grid's jerk model is approximate (the 1 kHz
-/// samples see up to ~2.3x the grid jerk on the anchor path), so a profile that exceeds a limit
-/// on the output is scaled down uniformly (b *= c) until it holds: correct, not time-optimal.
-/// See docs/retime.md.
+/// samples see the steps of sddot at grid points: 1.35x to 2.3x the grid jerk on the anchor path,
+/// depending on how far Ipopt converges), so a profile that exceeds a limit on the output is
+/// scaled down uniformly (b *= c) until it holds: correct, not time-optimal. See docs/retime.md.
 
 #include <Eigen/Core>
 #include <string>
@@ -38,8 +39,10 @@ struct JerkRetimeOptions {
   double jerk_margin = 0.02;
   /// Ipopt iteration limit. Default 300.
   int max_iterations = 300;
-  /// Ipopt convergence tolerance (dimensionless, scaled constraints are O(1)). Default 1e-6.
-  double tolerance = 1e-6;
+  /// Ipopt convergence tolerance (dimensionless, scaled constraints are O(1)); the acceptable
+  /// level is 10x it. Default 1e-5: the output is checked and scaled to the 1 kHz limits
+  /// afterwards, and tighter tolerances only cost iterations (see docs/retime.md).
+  double tolerance = 1e-5;
 };
 
 /// Outcome of `retime_with_jerk`.
@@ -51,9 +54,12 @@ struct [[nodiscard]] JerkRetimeResult {
   double warm_start_duration = 0.0;
   SolveStatus solve_status = SolveStatus::kFailed;
   int iterations = 0;
+  /// Constraint rows of the NLP (acceleration rows that can bind below b*, then jerk rows).
+  int constraint_rows = 0;
   double solve_seconds = 0.0;  ///< wall-clock time of the Ipopt solve
   /// Times the Ipopt profile was scaled down uniformly afterwards because the output (closed
-  /// form, or the jerk at 1 kHz) exceeded a limit; 0 when it held as solved.
+  /// form, or the jerk at 1 kHz) exceeded a limit; 0 when it held as solved. If 8 scalings do
+  /// not make it hold, `timing` is kInfeasible (the output never breaks a limit).
   int scaled_passes = 0;
 
   [[nodiscard]] bool ok() const { return timing.ok(); }
@@ -87,8 +93,9 @@ class JerkRetimeProblem final : public NonlinearProgram {
   int n_ = 0;      // intervals
   double ds_ = 0;  // 1 / n
   std::vector<double> start_;
-  /// An acceleration row alpha b_i + beta b_i+1 (scaled by 1 / amax_j) at lambda 0, 1/2 or 1 of
-  /// interval i; only rows that can reach 1 for some 0 < b <= b* are kept.
+  /// An acceleration row alpha b_i + beta b_i+1 (scaled by 1 / amax_j) at lambda 0 or 1 of
+  /// interval i (and 1/2 on the two end intervals); only rows that can reach 1 for some
+  /// 0 < b <= b* are kept.
   struct AccRow {
     int i = 0;
     double alpha = 0.0;
