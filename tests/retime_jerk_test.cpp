@@ -137,6 +137,31 @@ TEST(RetimeJerk, AnchorHoldsJerkAt1kHz) {
   EXPECT_LE(s.max_acceleration_ratio, 1.0 + 1e-9);
 }
 
+TEST(RetimeJerk, NeverChangesTheBoundarySpeedsAskedFor) {
+  // The jerk limit forces the solved profile to be scaled down; the path speeds at s = 0 and
+  // s = 1 are the caller's and are not scaled with it. Here (clamped ends, so the joints start
+  // at rest while the path already moves) the limits cannot be held next to the ends without
+  // changing them: the answer is kInfeasible and says so, never an ok with other end speeds.
+  RetimeOptions o = limits(200, 5.0);
+  const solvers::JerkRetimeResult rest = solvers::retime_with_jerk(wave_path(), o);
+  ASSERT_TRUE(rest.ok()) << rest.timing.message;
+  EXPECT_GT(rest.scaled_passes, 0);  // the case needs the scaling
+  EXPECT_EQ(rest.timing.grid_b.front(), 0.0);
+  EXPECT_EQ(rest.timing.grid_b.back(), 0.0);
+  o.start_path_speed = 0.04;
+  o.end_path_speed = 0.03;
+  const solvers::JerkRetimeResult r = solvers::retime_with_jerk(wave_path(), o);
+  if (r.ok()) {
+    EXPECT_DOUBLE_EQ(r.timing.grid_b.front(), 0.04 * 0.04);
+    EXPECT_DOUBLE_EQ(r.timing.grid_b.back(), 0.03 * 0.03);
+    EXPECT_LE(r.timing.stats.max_jerk_ratio_1khz, 1.0 + 1e-3);
+  } else {
+    EXPECT_EQ(r.timing.status, RetimeStatus::kInfeasible);
+    EXPECT_NE(r.timing.message.find("boundary speeds are kept"), std::string::npos)
+        << r.timing.message;
+  }
+}
+
 TEST(RetimeJerk, NeedsJerkLimits) {
   RetimeOptions o = limits(100, 10.0);
   o.max_jerk.reset();

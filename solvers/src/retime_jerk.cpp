@@ -18,6 +18,8 @@ constexpr double kLambda[kLambdaCount] = {0.0, 0.5, 1.0};
 constexpr int kMaxScalePasses = 8;
 // Bisection steps on the scale after the passes (each a retime_with_profile, ~1-4 ms at N = 2400).
 constexpr int kBisectionSteps = 8;
+// Smallest total scale of the profile tried (durations grow like 1 / sqrt(scale): 30x here).
+constexpr double kMinScale = 1e-3;
 
 }  // namespace
 
@@ -342,15 +344,25 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
                      st.max_jerk_ratio_1khz});
   };
   const std::vector<double> solved = b;
+  // The ends stay the boundary speeds asked for (0, 0 rest to rest: scaling would keep them
+  // anyway); a limit broken next to an end then shows as a remaining excess below.
+  const auto scale_inner = [&solved](double c, std::vector<double>& out_b) {
+    out_b.front() = solved.front();
+    out_b.back() = solved.back();
+    for (std::size_t i = 1; i + 1 < solved.size(); ++i) out_b[i] = c * solved[i];
+  };
   double c_ok = 1.0;   // total scale of `b`
   double c_bad = 1.0;  // the smallest total scale known to break a limit
   for (int pass = 0; pass < kMaxScalePasses && out.timing.ok(); ++pass) {
     const double excess = excess_of(out.timing.stats);
     if (excess <= 1.0) break;
+    // A limit that scaling does not fix (next to a non-zero boundary speed, which stays) would
+    // only stretch the trajectory, and its 1 kHz check, without end: stop and report it.
+    if (c_ok < kMinScale) break;
     out.scaled_passes = pass + 1;
     c_bad = c_ok;
     c_ok *= (1.0 - 1e-6) / excess;
-    for (std::size_t i = 0; i < b.size(); ++i) b[i] = c_ok * solved[i];
+    scale_inner(c_ok, b);
     out.timing = retime_with_profile(path, options, b);
   }
   // Dividing by the excess overshoots where the jerk scales like c^1.5 (the anchor at N = 10 000
@@ -360,7 +372,7 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
     std::vector<double> trial(b.size());
     for (int k = 0; k < kBisectionSteps && c_bad > c_ok * (1.0 + 1e-4); ++k) {
       const double c = 0.5 * (c_ok + c_bad);
-      for (std::size_t i = 0; i < b.size(); ++i) trial[i] = c * solved[i];
+      scale_inner(c, trial);
       RetimeResult t = retime_with_profile(path, options, trial);
       if (t.ok() && excess_of(t.stats) <= 1.0) {
         c_ok = c;
@@ -375,7 +387,8 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
     out.timing.status = RetimeStatus::kInfeasible;
     out.timing.message = "jerk-limited retiming: the profile still exceeds a limit by a factor " +
                          std::to_string(excess_of(out.timing.stats)) + " after " +
-                         std::to_string(kMaxScalePasses) + " uniform scalings";
+                         std::to_string(out.scaled_passes) +
+                         " uniform scalings (non-zero boundary speeds are kept as asked)";
   }
   return out;
 }
