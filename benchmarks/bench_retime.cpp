@@ -5,47 +5,15 @@
 // build/benchmarks/bench_retime --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
-#include <filesystem>
-#include <fstream>
-#include <sstream>
-#include <string>
 #include <vector>
 
+#include "bench_anchor_path.hpp"
 #include "urcam/core/retime.hpp"
 
 namespace {
 
-#ifndef URCAM_SHARED_DATA_DIR
-#define URCAM_SHARED_DATA_DIR ""
-#endif
-
-/// The anchor path's waypoints (empty when the shared data is absent).
-urcam::Trajectory anchor_path() {
-  urcam::Trajectory t;
-  std::ifstream in(std::filesystem::path(URCAM_SHARED_DATA_DIR) / "retime" /
-                   "toppra_path_waypoints.csv");
-  std::string line;
-  std::getline(in, line);
-  while (std::getline(in, line)) {
-    if (line.empty()) continue;
-    std::stringstream ss(line);
-    std::string cell;
-    std::getline(ss, cell, ',');  // s
-    urcam::JointVector q;
-    for (int j = 0; j < urcam::kNumJoints; ++j) {
-      std::getline(ss, cell, ',');
-      q[j] = std::stod(cell);
-    }
-    urcam::Waypoint w;
-    w.move = urcam::MoveType::kMoveJ;
-    w.q = q;
-    t.waypoints.push_back(w);
-  }
-  return t;
-}
-
 void BM_RetimeAnchor(benchmark::State& state) {
-  const urcam::Trajectory path = anchor_path();
+  const urcam::Trajectory path = urcam::bench::anchor_path();
   if (path.waypoints.empty()) {
     state.SkipWithError("shared retime data not found (../shared/data/retime)");
     return;
@@ -65,7 +33,12 @@ void BM_RetimeAnchor(benchmark::State& state) {
     benchmark::DoNotOptimize(duration);
   }
 }
-BENCHMARK(BM_RetimeAnchor)->Arg(100)->Arg(1000)->Arg(2400)->Arg(10000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RetimeAnchor)
+    ->Arg(100)
+    ->Arg(1000)
+    ->Arg(2400)
+    ->Arg(10000)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -263,13 +263,17 @@ class CollisionQuery final : public ClearanceEvaluator {
   double min_margin(const JointVector& q, ClearanceWitness* worst) override;
 
   /// Everything about configuration q: min margin, worst pair, collision, penetration depth.
+  /// Keeps per-pair bounds and the witnesses of the last answers, to measure the likely closest
+  /// pair first and skip the pairs proven farther (the answer is the one of a fresh query).
   [[nodiscard]] CellClearance query(const JointVector& q);
 
   /// Distance of checked pair `pair` (index into `scene().pairs()`) at q. Below `cutoff` (m,
   /// ≥ 0; default +infinity) the distance is exact; otherwise the pair is pruned as soon as a
   /// bound proves it is at least `cutoff` away (bounding boxes, then the mesh traversal), and
   /// that bound is returned with `exact = false`. This is the culling `evaluate` applies with
-  /// cutoff = activation. Throws std::out_of_range for a bad pair index.
+  /// cutoff = activation. A cutoff of 0 asks only whether the pair overlaps: a clear pair comes
+  /// back pruned with a bound > 0, an overlapping one exact (with depth where FCL gives it).
+  /// Throws std::out_of_range for a bad pair index.
   [[nodiscard]] PairDistance pair_distance(const JointVector& q, int pair,
                                            double cutoff = std::numeric_limits<double>::infinity());
 
