@@ -283,7 +283,7 @@ struct PathSolveOptions {
   /// >= 0) are left out of the NLP and checked on the result like the step rows: a left-out
   /// joint that came closer than this is bounded in the next round. Default infinity: every
   /// bound held. 0.5 rad takes ~20 MB off the peak memory at N = 10 000 (two multipliers less
-  /// per joint in every Ipopt iterate) but costs 15-35 % more iterations on the benchmark paths
+  /// per joint in every Ipopt iterate) but costs 10-40 % more iterations on the benchmark paths
   /// (the adaptive barrier rule loses the well-centred bound pairs).
   double joint_limit_activation = std::numeric_limits<double>::infinity();
   /// On failure, return the feasible prefix (waypoints before `failed_index`, solved) in `q`
