@@ -93,87 +93,56 @@ struct LineSet {
   }
   /// max_m p_m + slope_m x (-inf when empty).
   [[nodiscard]] double max_at(double x) const {
-    // Two independent running maxima (the comparisons of one chain wait on each other).
-    double m0 = -kInf;
-    double m1 = -kInf;
-    std::size_t m = 0;
-    for (; m + 1 < n; m += 2) {
-      m0 = std::max(m0, p[m] + slope[m] * x);
-      m1 = std::max(m1, p[m + 1] + slope[m + 1] * x);
-    }
-    if (m < n) m0 = std::max(m0, p[m] + slope[m] * x);
-    return std::max(m0, m1);
+    return best_at(x, -kInf, [](double v, double m) { return v > m; });
   }
   /// min_m p_m + slope_m x (+inf when empty).
   [[nodiscard]] double min_at(double x) const {
-    double m0 = kInf;
-    double m1 = kInf;
-    std::size_t m = 0;
-    for (; m + 1 < n; m += 2) {
-      m0 = std::min(m0, p[m] + slope[m] * x);
-      m1 = std::min(m1, p[m + 1] + slope[m + 1] * x);
-    }
-    if (m < n) m0 = std::min(m0, p[m] + slope[m] * x);
-    return std::min(m0, m1);
+    return best_at(x, kInf, [](double v, double m) { return v < m; });
   }
   /// The same with the first line that attains it (index 0 when empty), as one scan with a
-  /// strict comparison finds it: two interleaved scans, the earlier index on a tie.
+  /// strict comparison finds it.
   [[nodiscard]] double max_at(double x, std::size_t& index) const {
-    double m0 = -kInf;
-    double m1 = -kInf;
-    std::size_t i0 = 0;
-    std::size_t i1 = 0;
-    std::size_t m = 0;
-    for (; m + 1 < n; m += 2) {
-      const double v0 = p[m] + slope[m] * x;
-      const double v1 = p[m + 1] + slope[m + 1] * x;
-      if (v0 > m0) {
-        m0 = v0;
-        i0 = m;
-      }
-      if (v1 > m1) {
-        m1 = v1;
-        i1 = m + 1;
-      }
-    }
-    if (m < n) {
-      const double v0 = p[m] + slope[m] * x;
-      if (v0 > m0) {
-        m0 = v0;
-        i0 = m;
-      }
-    }
-    const bool second = m1 > m0 || (m1 == m0 && i1 < i0);
-    index = second ? i1 : i0;
-    return second ? m1 : m0;
+    return best_at(
+        x, -kInf, [](double v, double m) { return v > m; }, &index);
   }
   [[nodiscard]] double min_at(double x, std::size_t& index) const {
-    double m0 = kInf;
-    double m1 = kInf;
+    return best_at(
+        x, kInf, [](double v, double m) { return v < m; }, &index);
+  }
+
+ private:
+  /// The extreme line value at x by the strict order `better` (start `none`): two interleaved
+  /// running extremes (the comparisons of one chain wait on each other), the earlier index on a
+  /// tie when `index` is asked for.
+  template <class Better>
+  [[nodiscard]] double best_at(double x, double none, Better better,
+                               std::size_t* index = nullptr) const {
+    double m0 = none;
+    double m1 = none;
     std::size_t i0 = 0;
     std::size_t i1 = 0;
     std::size_t m = 0;
     for (; m + 1 < n; m += 2) {
       const double v0 = p[m] + slope[m] * x;
       const double v1 = p[m + 1] + slope[m + 1] * x;
-      if (v0 < m0) {
+      if (better(v0, m0)) {
         m0 = v0;
         i0 = m;
       }
-      if (v1 < m1) {
+      if (better(v1, m1)) {
         m1 = v1;
         i1 = m + 1;
       }
     }
     if (m < n) {
       const double v0 = p[m] + slope[m] * x;
-      if (v0 < m0) {
+      if (better(v0, m0)) {
         m0 = v0;
         i0 = m;
       }
     }
-    const bool second = m1 < m0 || (m1 == m0 && i1 < i0);
-    index = second ? i1 : i0;
+    const bool second = better(m1, m0) || (m1 == m0 && i1 < i0);
+    if (index != nullptr) *index = second ? i1 : i0;
     return second ? m1 : m0;
   }
 };
