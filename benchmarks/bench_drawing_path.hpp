@@ -30,6 +30,7 @@ inline const RobotModel& ur5() {
 /// `n` TCP poses X_BT of the figure (x = 0.15 sin 3t, z = 0.35 + 0.15 sin 4t, y = -0.5 m).
 inline std::vector<Isometry3> drawing_path(int n) {
   std::vector<Isometry3> X;
+  X.reserve(static_cast<std::size_t>(n));  // exactly n: the peak-memory counters include it
   Matrix3 R;
   R.col(0) = Vector3(1.0, 0.0, 0.0);
   R.col(1) = Vector3(0.0, 0.0, 1.0);
@@ -59,6 +60,7 @@ inline Isometry3 helix_tcp() {
 /// it is parallel to axis 4), tool X in the vertical plane through the axis, pointing up.
 inline std::vector<Isometry3> helix_path(int n) {
   std::vector<Isometry3> X;
+  X.reserve(static_cast<std::size_t>(n));
   const Vector3 centre(0.0, -0.45, 0.0);
   const double radius = 0.1;
   const double down = kPi / 6.0;

@@ -777,13 +777,15 @@ TEST(SolveStatus, NamesAreDistinct) {
                              SolveStatus::kInfeasible,       SolveStatus::kMaxIterations,
                              SolveStatus::kMaxTime,          SolveStatus::kDiverging,
                              SolveStatus::kNumericalFailure, SolveStatus::kEvaluationError,
-                             SolveStatus::kInvalidProblem,   SolveStatus::kFailed};
+                             SolveStatus::kInvalidProblem,   SolveStatus::kFailed,
+                             SolveStatus::kStalled};
   std::set<std::string_view> names;
   for (SolveStatus s : all) names.insert(to_string(s));
   EXPECT_EQ(names.size(), std::size(all));
   EXPECT_EQ(to_string(SolveStatus::kEvaluationError), "evaluation-error");
   EXPECT_TRUE(succeeded(SolveStatus::kSolvedToAcceptableLevel));
   EXPECT_FALSE(succeeded(SolveStatus::kMaxIterations));
+  EXPECT_FALSE(succeeded(SolveStatus::kStalled));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -172,7 +172,7 @@ StatusInfo map_status(Ipopt::ApplicationReturnStatus s) {
     case Ipopt::Infeasible_Problem_Detected:
       return {S::kInfeasible, "Infeasible_Problem_Detected"};
     case Ipopt::Search_Direction_Becomes_Too_Small:
-      return {S::kNumericalFailure, "Search_Direction_Becomes_Too_Small"};
+      return {S::kStalled, "Search_Direction_Becomes_Too_Small"};
     case Ipopt::Diverging_Iterates:
       return {S::kDiverging, "Diverging_Iterates"};
     case Ipopt::User_Requested_Stop:
@@ -212,8 +212,9 @@ StatusInfo map_status(Ipopt::ApplicationReturnStatus s) {
 // restoration fails after repeated step cuts, ...). When callbacks did fail and Ipopt stopped
 // for a reason other than a limit or a verdict on the problem, blame the callbacks.
 bool caused_by_evaluation(SolveStatus s) {
-  return s == SolveStatus::kNumericalFailure || s == SolveStatus::kFailed ||
-         s == SolveStatus::kInvalidProblem || s == SolveStatus::kEvaluationError;
+  return s == SolveStatus::kNumericalFailure || s == SolveStatus::kStalled ||
+         s == SolveStatus::kFailed || s == SolveStatus::kInvalidProblem ||
+         s == SolveStatus::kEvaluationError;
 }
 
 template <class T>

@@ -299,19 +299,20 @@ void PathProblem::kinematics(const JointVector& q, Kin& k) const {
   k.w = ws.X_BL[4] * w_L5_;
   k.n = ws.X_BL[0].linear() * n_L1_;
   k.shoulder = k.n.dot(k.w - ws.X_BL[0].translation());
-  for (std::size_t j = 0; j < 6; ++j) {
-    k.zj[j] = ws.X_BL[j].linear().col(2);
-    k.oj[j] = ws.X_BL[j].translation();
-  }
 }
 
-void PathProblem::columns(const Kin& k, KinColumns& c) {
+void PathProblem::columns(const double* q, const Kin& k, KinColumns& c) const {
+  // The joint frames again rather than from the cache: 288 bytes less per waypoint (2.9 MB at
+  // N = 10 000) for one more FK per waypoint in each derivative callback (~1 % of stage 2).
+  model_.chain().forward(Eigen::Map<const JointVector>(q), ws_);
   for (std::size_t j = 0; j < 6; ++j) {
-    const Vector3& zj = k.zj[j];
-    c.cp[j] = zj.cross(k.p - k.oj[j]);
+    const Vector3 zj = ws_.X_BL[j].linear().col(2);
+    const Vector3 oj = ws_.X_BL[j].translation();
+    c.zj[j] = zj;
+    c.cp[j] = zj.cross(k.p - oj);
     c.cz[j] = zj.cross(k.z);
     c.cx[j] = zj.cross(k.x);
-    c.cw[j] = j <= 4 ? Vector3(zj.cross(k.w - k.oj[j])) : Vector3::Zero();
+    c.cw[j] = j <= 4 ? Vector3(zj.cross(k.w - oj)) : Vector3::Zero();
   }
 }
 
@@ -399,7 +400,7 @@ bool PathProblem::objective_gradient(ConstVectorRef x, bool new_x, VectorRef g) 
     const auto u = static_cast<std::size_t>(k);
     const Kin& kk = kin_[u];
     KinColumns c;
-    columns(kk, c);
+    columns(x.data() + 6 * k, kk, c);
     const double q5 = x[6 * k + 4];
     const double q3 = x[6 * k + 2];
     g[6 * k + 4] += penalty(w.wrist, w.wrist_scale, std::sin(q5)).d1 * std::cos(q5);
@@ -477,7 +478,7 @@ bool PathProblem::jacobian_values(ConstVectorRef x, bool new_x, VectorRef values
     const auto u = static_cast<std::size_t>(k);
     const Kin& kk = kin_[u];
     KinColumns c;
-    columns(kk, c);
+    columns(x.data() + 6 * k, kk, c);
     const Vector3 err = kk.p - p_hat_[u];
     for (int i = 0; i < r; ++i) {
       const Row kind = kinds_[static_cast<std::size_t>(i)];
@@ -537,7 +538,7 @@ bool PathProblem::hessian_values(ConstVectorRef x, bool new_x, double sigma, Con
     const auto u = static_cast<std::size_t>(k);
     const Kin& kk = kin_[u];
     KinColumns c;
-    columns(kk, c);
+    columns(x.data() + 6 * k, kk, c);
     const Vector3 err = kk.p - p_hat_[u];
     // Multiplier vectors of the terms v . p, v . z, v . x, and the Gauss-Newton factor of the
     // squared position error.
@@ -592,9 +593,9 @@ bool PathProblem::hessian_values(ConstVectorRef x, bool new_x, double sigma, Con
       for (int b = 0; b <= a; ++b) {
         const auto ua = static_cast<std::size_t>(a);
         const auto ub = static_cast<std::size_t>(b);
-        double h = kk.zj[ub].dot(t[ua]) + gn * c.cp[ua].dot(c.cp[ub]);
+        double h = c.zj[ub].dot(t[ua]) + gn * c.cp[ua].dot(c.cp[ub]);
         if (b >= 1) {
-          h += sigma * (sh.d2 * gs[ua] * gs[ub] + sh.d1 * kk.n.dot(kk.zj[ub].cross(c.cw[ua])));
+          h += sigma * (sh.d2 * gs[ua] * gs[ub] + sh.d1 * kk.n.dot(c.zj[ub].cross(c.cw[ua])));
         }
         block[block_index(a, b)] = h;
       }

@@ -5,6 +5,7 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -15,6 +16,10 @@
 
 namespace urcam::solvers {
 namespace {
+
+/// Back-end outcomes whose x the independent check decides on: converged, or stalled (see
+/// SolveStatus::kStalled).
+bool usable(SolveStatus s) { return succeeded(s) || s == SolveStatus::kStalled; }
 
 constexpr double kPi = 3.14159265358979323846;
 
@@ -212,17 +217,27 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
       pr.step_rows[i] = step_ratio(q_warm, i) >= o.step_row_activation ? 1 : 0;
     }
   }
-  // Joint bounds likewise: left out where the warm start is far from both limits.
+  // Joint bounds likewise: left out where the warm start is far from both limits, added back
+  // where the result came within half that distance. (Rechecking at the full distance re-solved
+  // whenever a joint that started just outside it drifted in: two rounds on the benchmark
+  // helix at N = 2400 with 1.5 rad. A result inside every left-out bound is a KKT point of the
+  // fully bounded NLP as well, with zero multipliers on those bounds.)
   const JointPositionLimits& limits = model.limits().position;
-  const auto near_limit = [&](const std::vector<JointVector>& q, std::size_t i) {
+  const auto near_limit = [&](const std::vector<JointVector>& q, std::size_t i, double within) {
     const std::size_t k = i / 6;
     const auto j = static_cast<Eigen::Index>(i % 6);
-    return std::min(q[k][j] - limits.lower[j], limits.upper[j] - q[k][j]) <
-           o.joint_limit_activation;
+    return std::min(q[k][j] - limits.lower[j], limits.upper[j] - q[k][j]) < within;
   };
+  // L-BFGS holds every bound: without them its Hessian model drifted into restoration failure
+  // on the benchmark drawing at N = 100 (1 165 iterations; all bounds: solved in 1 658).
+  const double bound_activation =
+      exact ? o.joint_limit_activation : std::numeric_limits<double>::infinity();
+  const double bound_recheck = 0.5 * bound_activation;
   const std::size_t joints = 6 * n;
   pr.joint_bounds.assign(joints, 1);
-  for (std::size_t i = 0; i < joints; ++i) pr.joint_bounds[i] = near_limit(q_warm, i) ? 1 : 0;
+  for (std::size_t i = 0; i < joints; ++i) {
+    pr.joint_bounds[i] = near_limit(q_warm, i, bound_activation) ? 1 : 0;
+  }
   const auto all_held = [](const std::vector<std::uint8_t>& flags) {
     return std::all_of(flags.begin(), flags.end(), [](std::uint8_t f) { return f != 0; });
   };
@@ -251,7 +266,7 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
       out.q[k] = r.x.segment<6>(6 * static_cast<Eigen::Index>(k));
     }
     out.margins = problem.margins(out.q);
-    if (!succeeded(r.status) ||
+    if (!usable(r.status) ||
         (problem.step_rows() == static_cast<int>(steps) && all_held(pr.joint_bounds))) {
       break;
     }
@@ -262,7 +277,7 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
       near = pr.step_rows[i] == 0 && step_ratio(out.q, i) >= o.step_row_activation;
     }
     for (std::size_t i = 0; i < joints && !near; ++i) {
-      near = pr.joint_bounds[i] == 0 && near_limit(out.q, i);
+      near = pr.joint_bounds[i] == 0 && near_limit(out.q, i, bound_recheck);
     }
     if (!near) break;
     const bool last = round + 1 == kMaxRounds;
@@ -270,7 +285,7 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
       if (last || step_ratio(out.q, i) >= o.step_row_activation) pr.step_rows[i] = 1;
     }
     for (std::size_t i = 0; i < joints; ++i) {
-      if (last || near_limit(out.q, i)) pr.joint_bounds[i] = 1;
+      if (last || near_limit(out.q, i, bound_activation)) pr.joint_bounds[i] = 1;
     }
   }
   if (isolated) {
@@ -279,7 +294,9 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
   }
   std::string why;
   const int bad = detail::first_violation(out.margins, po, o.check_slack, why);
-  if (!succeeded(r.status)) {
+  // A stalled back-end (no progress possible, typically at a kink of the clearance row) stands
+  // when its last iterate passes the independent check below; statistics keep "stalled".
+  if (!usable(r.status) || (r.status == SolveStatus::kStalled && bad >= 0)) {
     out.status = (r.status == SolveStatus::kMaxIterations || r.status == SolveStatus::kMaxTime)
                      ? PathSolveStatus::kIterationLimit
                      : PathSolveStatus::kSolverFailure;
@@ -345,7 +362,13 @@ void detail::set_warm_start_ipopt_options(SolverOptions& so, double mu_init, dou
   so.number_options["bound_relax_factor"] = 0.0;
   so.string_options["mu_strategy"] = "adaptive";
   so.int_options["mumps_pivot_order"] = 0;
-  so.int_options["mumps_mem_percent"] = 100;
+  // MUMPS's workspace estimate plus 20 % (Ipopt's default adds 1000 %, MUMPS touches what it
+  // gets): 110 instead of 126 MiB peak at N = 10 000 on the benchmark drawing. No scaling of
+  // the KKT matrix: the rows are already in metres and radians, and computing the scaling
+  // costs ~5 % of each factorisation (bench_path_nlp).
+  so.int_options["mumps_mem_percent"] = 20;
+  so.int_options["mumps_scaling"] = 0;
+  so.int_options["mumps_permuting_scaling"] = 0;
 }
 
 const char* to_string(PathSolveStatus status) {
@@ -398,20 +421,26 @@ PathSolveResult solve_path(const RobotModel& model, const std::vector<Isometry3>
   if (s1.clearance == nullptr) s1.clearance = po.clearance;
 
   PathSolveResult result;
-  // Stage-1 targets: with a position tolerance, a target just out of reach is pulled in.
-  std::vector<Isometry3> s1_targets = targets;
+  // Stage-1 targets: with a position tolerance, a target just out of reach is pulled in. The
+  // copy is only made when one is (a target list is 1.3 MB at N = 10 000).
+  std::vector<Isometry3> relaxed;
   if (po.position_tolerance > 0.0) {
-    for (Isometry3& X : s1_targets) {
+    for (std::size_t k = 0; k < targets.size(); ++k) {
+      Isometry3 X = targets[k];
       if (!X.matrix().allFinite()) continue;
       const IkSolutions ik = model.inverse_tcp(X, s1.X_FT);
       if (ik.status == IkStatus::kUnreachable &&
           relax_target(model, s1.X_FT, po.position_tolerance, X)) {
+        if (relaxed.empty()) relaxed = targets;
+        relaxed[k] = X;
         ++result.statistics.relaxed_targets;
       }
     }
   }
+  std::vector<Isometry3> s1_prefix;  // allow_partial: the feasible prefix of the above
+  const std::vector<Isometry3>* s1_targets = relaxed.empty() ? &targets : &relaxed;
 
-  BranchChoiceResult b = choose_branches(model, s1_targets, s1);
+  BranchChoiceResult b = choose_branches(model, *s1_targets, s1);
   result.stage1_candidate_counts = b.candidate_counts;
   const auto t1 = std::chrono::steady_clock::now();
   result.statistics.stage1_seconds = seconds_between(t0, t1);
@@ -427,8 +456,8 @@ PathSolveResult solve_path(const RobotModel& model, const std::vector<Isometry3>
     }
     // The prefix before the failing waypoint has a continuous path: solve it on its own.
     n = k;
-    s1_targets.resize(n);
-    b = choose_branches(model, s1_targets, s1);
+    s1_prefix.assign(s1_targets->begin(), s1_targets->begin() + static_cast<long>(n));
+    b = choose_branches(model, s1_prefix, s1);
     if (!b.ok()) {
       result.statistics.total_seconds = seconds_between(t0, std::chrono::steady_clock::now());
       return result;
@@ -436,8 +465,12 @@ PathSolveResult solve_path(const RobotModel& model, const std::vector<Isometry3>
     result.partial = true;
   }
   result.statistics.stage1_cost = b.cost;
-  const std::vector<Isometry3> sub(targets.begin(), targets.begin() + static_cast<long>(n));
-  Stage2 s2 = run_stage2(model, sub, b.q, options, po, result.statistics);
+  relaxed = {};
+  s1_prefix = {};
+  std::vector<Isometry3> prefix;  // stage 2 of a partial path
+  if (n < targets.size()) prefix.assign(targets.begin(), targets.begin() + static_cast<long>(n));
+  Stage2 s2 =
+      run_stage2(model, n < targets.size() ? prefix : targets, b.q, options, po, result.statistics);
   const auto t2 = std::chrono::steady_clock::now();
   result.statistics.stage2_seconds = seconds_between(t1, t2);
   result.statistics.total_seconds = seconds_between(t0, t2);

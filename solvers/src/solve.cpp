@@ -23,6 +23,8 @@ std::string_view to_string(SolveStatus status) {
       return "diverging";
     case SolveStatus::kNumericalFailure:
       return "numerical-failure";
+    case SolveStatus::kStalled:
+      return "stalled";
     case SolveStatus::kEvaluationError:
       return "evaluation-error";
     case SolveStatus::kInvalidProblem:

@@ -178,23 +178,23 @@ class PathProblem final : public NonlinearProgram {
     kClearance
   };
 
-  /// Kinematics of one waypoint at the cached x.
+  /// Kinematics of one waypoint at the cached x (what the values need; 128 bytes).
   struct Kin {
-    Vector3 p, z, x, w, n;          // TCP point, tool axes, wrist point, shoulder-plane normal
-    std::array<Vector3, 6> zj, oj;  // joint axes and origins
-    double shoulder = 0.0;          // n . (w - o_1)
+    Vector3 p, z, x, w, n;  // TCP point, tool axes, wrist point, shoulder-plane normal
+    double shoulder = 0.0;  // n . (w - o_1)
   };
-  /// Jacobian columns z_j x (.) of one waypoint, derived from its Kin where they are used (12
-  /// instead of 30 vectors cached per waypoint: 4 MiB less at N = 10 000).
+  /// Joint axes z_j and the Jacobian columns z_j x (.) of one waypoint, computed where the
+  /// derivatives use them (FK again from the waypoint's joints) rather than cached: 5 instead
+  /// of 17 vectors cached per waypoint, 2.9 MB less at N = 10 000.
   struct KinColumns {
-    std::array<Vector3, 6> cp, cz, cx, cw;
+    std::array<Vector3, 6> zj, cp, cz, cx, cw;
   };
 
  private:
   void update(const double* x, bool new_x);
   bool update_clearance(const double* x);
   void kinematics(const JointVector& q, Kin& k) const;
-  static void columns(const Kin& k, KinColumns& c);
+  void columns(const double* q, const Kin& k, KinColumns& c) const;
 
   const RobotModel& model_;
   PathProblemOptions o_;
@@ -280,12 +280,14 @@ struct PathSolveOptions {
   /// usual case) gets an NLP with 40-50 % fewer rows and slacks, which is 1.5-2x faster.
   double step_row_activation = 0.5;
   /// Joint-position bounds whose stage-1 joint is farther than this from both limits (rad,
-  /// >= 0) are left out of the NLP and checked on the result like the step rows: a left-out
-  /// joint that came closer than this is bounded in the next round. Default infinity: every
-  /// bound held. 0.5 rad takes ~20 MB off the peak memory at N = 10 000 (two multipliers less
-  /// per joint in every Ipopt iterate) but costs 10-40 % more iterations on the benchmark paths
-  /// (the adaptive barrier rule loses the well-centred bound pairs).
-  double joint_limit_activation = std::numeric_limits<double>::infinity();
+  /// >= 0) are left out of the NLP and checked on the result: a left-out joint that ended
+  /// closer than half this distance to a limit gets its bound (and every joint then within the
+  /// full distance its own) in the next round, as for the step rows; every joint of the result
+  /// is checked against the limits either way. Default 1 rad: on the benchmark paths at
+  /// N = 10 000 peak memory 110 -> 97 MiB (two multipliers less per joint in every Ipopt
+  /// iterate) and 14 instead of 16 / 20 iterations (see docs/solve.md). Infinity holds every
+  /// bound; so does HessianMode::kLimitedMemory whatever this says (L-BFGS failed without them).
+  double joint_limit_activation = 1.0;
   /// On failure, return the feasible prefix (waypoints before `failed_index`, solved) in `q`
   /// with `partial` set. Default false: nothing is returned on failure.
   bool allow_partial = false;

@@ -76,11 +76,17 @@ enum class SolveStatus {
   kMaxIterations,            ///< iteration/evaluation limit reached; x is the last iterate
   kMaxTime,                  ///< time limit reached; x is the last iterate
   kDiverging,                ///< iterates grow without bound (problem likely unbounded)
-  kNumericalFailure,         ///< step too small, restoration failed, round-off, ...
-  kEvaluationError,          ///< a callback returned false or threw and the solver gave up
-  kInvalidProblem,           ///< bad data (lower > upper bound, non-finite start, constraint
-                             ///< kinds the algorithm cannot handle, too few degrees of freedom)
-  kFailed,                   ///< any other back-end failure; see SolveResult::message
+  kNumericalFailure,         ///< restoration failed, error in the step computation, ...
+  /// The search direction became too small to make progress (Ipopt's
+  /// Search_Direction_Becomes_Too_Small): x is the last iterate, often converged to within a
+  /// looser tolerance (a kink of a non-smooth row, e.g. a clearance minimum switching between
+  /// witnesses, keeps the dual infeasibility from settling). Not `succeeded`; a caller that can
+  /// verify x independently may use it.
+  kStalled,
+  kEvaluationError,  ///< a callback returned false or threw and the solver gave up
+  kInvalidProblem,   ///< bad data (lower > upper bound, non-finite start, constraint
+                     ///< kinds the algorithm cannot handle, too few degrees of freedom)
+  kFailed,           ///< any other back-end failure; see SolveResult::message
 };
 
 /// Short name of a status, e.g. "solved", "max-iterations". O(1).
