@@ -749,6 +749,7 @@ TEST(Collision, SolverHookReusesBoundsOnlyWhereTheyProveTheFreshAnswer) {
   spec.tool.shapes = {tool_cylinder(0.015, 0.12)};
   spec.table_z = -0.05;
   spec.margin = 0.005;
+  spec.self_activation = 0.025;  // the link–link pairs stay in the active set as well
   const JointVector q0 = (JointVector() << -0.3, -1.3, 1.5, -1.7, -1.5708, 0.0).finished();
   spec.part = box_mesh(Vector3(0.3, 0.3, 0.2));
   const Isometry3 X_BT = ur5().forward(q0);
@@ -785,6 +786,62 @@ TEST(Collision, SolverHookReusesBoundsOnlyWhereTheyProveTheFreshAnswer) {
   }
   EXPECT_EQ(calls, 200);
   EXPECT_GT(reported, 200);  // the tool is near the part and the arm near itself
+}
+
+TEST(Collision, LinkPairsEnterTheSolverHookOnlyWithinTheirOwnActivation) {
+  // At home the UR5's housings are 10-15 mm apart (upper arm / base the closest): inside the
+  // solver's 25 mm but outside self_margin + self_activation (5 mm), so evaluate() reports no
+  // link–link pair. With self_activation 30 mm they are reported, at their exact distances
+  // (pair_distance) and with the caller's activation, the smaller one. At the folded elbow the
+  // overlapping link pairs are reported with activation 5 mm.
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_cylinder(0.015, 0.12)};
+  const JointVector home = (JointVector() << 0, -kPi / 2, 0, -kPi / 2, 0, 0).finished();
+  const JointVector folded = (JointVector() << 0, -kPi / 2, 3.0, 0, 0, 0).finished();
+  const double activation = 0.025;
+  auto link_pairs = [](const std::vector<ClearanceWitness>& w) {
+    std::vector<ClearanceWitness> out;
+    for (const ClearanceWitness& x : w) {
+      if (x.body_a.find("link") != std::string::npos && x.body_b.find("link") != std::string::npos)
+        out.push_back(x);
+    }
+    return out;
+  };
+  CollisionQuery tight(CollisionScene::build(ur5(), spec));
+  std::vector<ClearanceWitness> w;
+  ASSERT_TRUE(tight.evaluate(home, activation, w));
+  EXPECT_TRUE(link_pairs(w).empty());
+  w.clear();
+  ASSERT_TRUE(tight.evaluate(folded, activation, w));
+  const std::vector<ClearanceWitness> overlapping = link_pairs(w);
+  ASSERT_FALSE(overlapping.empty());
+  for (const ClearanceWitness& x : overlapping) {
+    EXPECT_LT(x.distance, 0.005) << x.body_a << " vs " << x.body_b;
+    EXPECT_DOUBLE_EQ(x.activation, 0.005);
+  }
+
+  spec.self_activation = 0.03;
+  CollisionQuery wide(CollisionScene::build(ur5(), spec));
+  w.clear();
+  ASSERT_TRUE(wide.evaluate(home, activation, w));
+  const std::vector<ClearanceWitness> near = link_pairs(w);
+  ASSERT_FALSE(near.empty());
+  const auto& pairs = wide.scene().pairs();
+  const auto& bodies = wide.scene().bodies();
+  for (const ClearanceWitness& x : near) {
+    EXPECT_GT(x.distance, 0.005) << x.body_a << " vs " << x.body_b;
+    EXPECT_LT(x.distance, activation);
+    EXPECT_DOUBLE_EQ(x.activation, activation);
+    for (int i = 0; i < static_cast<int>(pairs.size()); ++i) {
+      const auto [a, b] = pairs[static_cast<std::size_t>(i)];
+      if (bodies[static_cast<std::size_t>(a)].name != x.body_a ||
+          bodies[static_cast<std::size_t>(b)].name != x.body_b)
+        continue;
+      EXPECT_NEAR(wide.pair_distance(home, i).witness.distance, x.distance, 1e-12);
+    }
+  }
+  spec.self_activation = 0.0;
+  EXPECT_THROW((void)CollisionScene::build(ur5(), spec), solvers::CollisionSceneError);
 }
 
 TEST(Collision, QueryShortcutsNeverSkipAPairThatAttainsTheMinimum) {

@@ -73,13 +73,22 @@ std::vector<Isometry3> circle_path(int n, double r) {
 /// (positive on the side n points to), gradient n^T J_p through the chain Jacobian.
 class PlaneClearance final : public urcam::ClearanceEvaluator {
  public:
-  PlaneClearance(Vector3 normal, double h, double required, const Isometry3& X_FT)
-      : n_(normal.normalized()), h_(h), required_(required), X_FT_(X_FT) {}
+  /// `own_activation` > 0: the pair is reported only below min(activation, own_activation),
+  /// and says so (as CollisionQuery does for link–link pairs).
+  PlaneClearance(Vector3 normal, double h, double required, const Isometry3& X_FT,
+                 double own_activation = 0.0)
+      : n_(normal.normalized()),
+        h_(h),
+        required_(required),
+        X_FT_(X_FT),
+        own_activation_(own_activation) {}
 
   bool evaluate(const JointVector& q, double activation,
                 std::vector<urcam::ClearanceWitness>& out) override {
     urcam::ClearanceWitness w = measure(q);
-    if (w.distance < activation) out.push_back(w);
+    const double a = own_activation_ > 0.0 ? std::min(activation, own_activation_) : activation;
+    if (own_activation_ > 0.0) w.activation = a;
+    if (w.distance < a) out.push_back(w);
     return true;
   }
   double min_margin(const JointVector& q, urcam::ClearanceWitness* worst) override {
@@ -111,6 +120,7 @@ class PlaneClearance final : public urcam::ClearanceEvaluator {
   double h_;
   double required_;
   Isometry3 X_FT_;
+  double own_activation_;
   urcam::ChainWorkspace ws_;
 };
 
@@ -553,6 +563,56 @@ TEST(SolvePath, ClearanceConstraintKeepsItsMargin) {
     EXPECT_GE(distance(r.q[k]), -1e-7) << k;
     EXPECT_NEAR(r.margins[k].clearance, distance(r.q[k]), 1e-9);
   }
+}
+
+TEST(PathProblem, PairWithASmallerActivationEntersTheClearanceRowContinuously) {
+  // Row activation A = 50 mm; the pair (required 10 mm) is reported only below a = 20 mm, as
+  // CollisionQuery does for link–link pairs. Its row value is A (d - r) / (a - r): A when it
+  // enters, 0 at its margin; the Jacobian row is the witness gradient times the same factor.
+  const auto targets = line_path(3, Vector3(0.3, -0.4, 0.2), Vector3(0.3, -0.42, 0.2));
+  std::vector<JointVector> q;
+  for (const Isometry3& X : targets) {
+    const urcam::IkSolutions ik = ur5().inverse_tcp(X, tcp_offset());
+    ASSERT_TRUE(ik.ok() && ik.count > 0);
+    q.push_back(ik.q[0]);
+  }
+  const double A = 0.05;
+  const double a = 0.02;
+  const double r = 0.01;
+  const double z = dh_fk(q[1], tcp_offset()).translation().z();
+  auto row = [&](double d, JointVector* grad) {
+    PlaneClearance plane(Vector3::UnitZ(), z - d, r, tcp_offset(), a);
+    PathProblemOptions po;
+    po.X_FT = tcp_offset();
+    po.clearance = &plane;
+    po.clearance_activation = A;
+    PathProblem problem(ur5(), targets, q, {0.1, 0.1}, po, true);
+    const Eigen::VectorXd x = problem.starting_point();
+    Eigen::VectorXd g(problem.num_constraints());
+    EXPECT_TRUE(problem.constraints(x, true, g));
+    const int rows = problem.rows_per_waypoint();
+    const int i = rows + rows - 1;  // waypoint 1's clearance row
+    if (grad != nullptr) {
+      const urcam::solvers::SparsityPattern s = problem.jacobian_sparsity();
+      Eigen::VectorXd v(static_cast<Eigen::Index>(s.rows.size()));
+      EXPECT_TRUE(problem.jacobian_values(x, false, v));
+      grad->setZero();
+      for (std::size_t e = 0; e < s.rows.size(); ++e) {
+        if (s.rows[e] == i) (*grad)[s.cols[e] - 6] = v[static_cast<Eigen::Index>(e)];
+      }
+    }
+    return g[i];
+  };
+  EXPECT_NEAR(row(0.015, nullptr), A * (0.015 - r) / (a - r), 1e-12);
+  EXPECT_NEAR(row(0.01, nullptr), 0.0, 1e-12);
+  EXPECT_NEAR(row(a - 1e-9, nullptr), A, 1e-6);  // continuous where the pair enters
+  EXPECT_DOUBLE_EQ(row(a + 1e-9, nullptr), A);
+  JointVector grad;
+  (void)row(0.015, &grad);
+  PlaneClearance plain(Vector3::UnitZ(), z - 0.015, r, tcp_offset());
+  urcam::ClearanceWitness w;
+  (void)plain.min_margin(q[1], &w);
+  EXPECT_LT((grad - (A / (a - r)) * w.gradient_q).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 TEST(SolvePath, StageOneRejectsCandidatesWithoutClearance) {

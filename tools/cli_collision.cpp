@@ -73,6 +73,9 @@ void add_collision_options(CLI::App* cmd, CollisionFlags& f) {
   cmd->add_option("--margin", f.margin, "Clearance every checked pair must keep (default 0)");
   cmd->add_option("--self-margin", f.self_margin,
                   "Clearance link-link pairs must keep (default 0; the tool keeps --margin)");
+  cmd->add_option("--self-activation", f.self_activation,
+                  "Link-link pairs enter the NLP's clearance rows within this distance above "
+                  "--self-margin (default 5mm)");
   cmd->add_flag("--no-self-collision", f.no_self_collision,
                 "Do not check robot links against each other");
   cmd->add_option("--bvh", f.bvh, "Mesh bounding volumes: obbrss (default), rss, kios");
@@ -223,6 +226,10 @@ std::shared_ptr<const solvers::CollisionScene> build_collision_scene(const Robot
   spec.self_margin = parse_scalar("--self-margin", f.self_margin, Quantity::kLength);
   if (spec.self_margin < 0.0) {
     throw UsageError("--self-margin: expected a length >= 0, got '" + f.self_margin + "'");
+  }
+  spec.self_activation = parse_scalar("--self-activation", f.self_activation, Quantity::kLength);
+  if (!(spec.self_activation > 0.0)) {
+    throw UsageError("--self-activation: expected a length > 0, got '" + f.self_activation + "'");
   }
   if (f.link_geometry == "hull") {
     spec.link_geometry = solvers::LinkGeometry::kHull;

@@ -17,21 +17,22 @@ namespace urcam::cli {
 
 /// Values of the collision flags as typed by the user.
 struct CollisionFlags {
-  std::vector<std::string> tools;      ///< --tool SPEC (repeatable), flange coordinates
-  std::string tool_units = "m";        ///< --tool-units for mesh:FILE tools
-  std::string tip_allowance = "0";     ///< --tip-allowance LENGTH
-  std::string part;                    ///< --part FILE.stl
-  std::string part_units = "mm";       ///< --part-units
-  std::string part_pose;               ///< --part-pose x,y,z,rx,ry,rz (empty: identity)
-  std::vector<std::string> obstacles;  ///< --obstacle SPEC (repeatable), Base coordinates
-  std::string obstacle_units = "mm";   ///< --obstacle-units for mesh:FILE obstacles
-  std::string table;                   ///< --table Z (empty: no table)
-  std::vector<std::string> allow;      ///< --allow A:B (repeatable)
-  std::string margin = "0";            ///< --margin LENGTH
-  std::string self_margin = "0";       ///< --self-margin LENGTH (link–link pairs)
-  bool no_self_collision = false;      ///< --no-self-collision
-  std::string bvh = "obbrss";          ///< --bvh obbrss|rss|kios
-  std::string link_geometry = "mesh";  ///< --link-geometry mesh|hull
+  std::vector<std::string> tools;       ///< --tool SPEC (repeatable), flange coordinates
+  std::string tool_units = "m";         ///< --tool-units for mesh:FILE tools
+  std::string tip_allowance = "0";      ///< --tip-allowance LENGTH
+  std::string part;                     ///< --part FILE.stl
+  std::string part_units = "mm";        ///< --part-units
+  std::string part_pose;                ///< --part-pose x,y,z,rx,ry,rz (empty: identity)
+  std::vector<std::string> obstacles;   ///< --obstacle SPEC (repeatable), Base coordinates
+  std::string obstacle_units = "mm";    ///< --obstacle-units for mesh:FILE obstacles
+  std::string table;                    ///< --table Z (empty: no table)
+  std::vector<std::string> allow;       ///< --allow A:B (repeatable)
+  std::string margin = "0";             ///< --margin LENGTH
+  std::string self_margin = "0";        ///< --self-margin LENGTH (link–link pairs)
+  std::string self_activation = "5mm";  ///< --self-activation LENGTH (link–link pairs, solver)
+  bool no_self_collision = false;       ///< --no-self-collision
+  std::string bvh = "obbrss";           ///< --bvh obbrss|rss|kios
+  std::string link_geometry = "mesh";   ///< --link-geometry mesh|hull
 };
 
 /// Adds the collision flags to `command`.

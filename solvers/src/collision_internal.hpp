@@ -5,6 +5,7 @@
 #include <fcl/fcl.h>
 
 #include <array>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -42,6 +43,9 @@ struct CollisionPairInfo {
   int a = -1;
   int b = -1;
   double required = 0.0;
+  /// evaluate() reports the pair below min(activation, activation_cap) (m): link–link pairs
+  /// get self_margin + self_activation, the others +infinity.
+  double activation_cap = std::numeric_limits<double>::infinity();
 };
 
 struct CollisionScene::Impl {

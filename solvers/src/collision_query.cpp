@@ -805,22 +805,26 @@ bool CollisionQuery::evaluate(const JointVector& q, double activation,
   int evaluations = 0;
   for (int p = 0; p < n_pairs; ++p) {
     const auto k = static_cast<std::size_t>(p);
+    const double act = std::min(activation, s.scene->pair_info[k].activation_cap);
     if (!fresh) {
       const double moved = entry.bound[k] - s.relative_motion(p, dq);
-      if (moved >= activation) {  // still provably not within the activation distance
+      if (moved >= act) {  // still provably not within the activation distance
         s.hook_bound[k] = moved;
         continue;
       }
     }
     bool error = false;
     std::string message;
-    const PieceResult r = s.pair_distance(p, activation, evaluations, error, message);
+    const PieceResult r = s.pair_distance(p, act, evaluations, error, message);
     if (error) {
       all_ok = false;
       continue;
     }
     s.hook_bound[k] = r.distance;
-    if (r.distance < activation) out.push_back(s.witness(p, r));
+    if (r.distance < act) {
+      out.push_back(s.witness(p, r));
+      out.back().activation = act;
+    }
   }
   entry.q = q;
   entry.bound.swap(s.hook_bound);

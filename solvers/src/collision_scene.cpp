@@ -382,6 +382,10 @@ std::shared_ptr<const CollisionScene> CollisionScene::build(const RobotModel& ro
     throw CollisionSceneError("margin: expected a length >= 0 m, got " +
                               std::to_string(spec.margin));
   }
+  if (!(std::isfinite(spec.self_activation) && spec.self_activation > 0.0)) {
+    throw CollisionSceneError("self activation: expected a length > 0 m, got " +
+                              std::to_string(spec.self_activation));
+  }
   if (!(std::isfinite(spec.tool.tip_allowance) && spec.tool.tip_allowance >= 0.0)) {
     throw CollisionSceneError("tip allowance: expected a length >= 0 m, got " +
                               std::to_string(spec.tool.tip_allowance));
@@ -569,7 +573,9 @@ std::shared_ptr<const CollisionScene> CollisionScene::build(const RobotModel& ro
       // a = the body on the later frame (moving), b = the other.
       pi.a = fa > fb ? i : k;
       pi.b = fa > fb ? k : i;
-      pi.required = p.robot && q.robot && !tool_pair(p, q) ? spec.self_margin : spec.margin;
+      const bool self = p.robot && q.robot && !tool_pair(p, q);
+      pi.required = self ? spec.self_margin : spec.margin;
+      if (self) pi.activation_cap = spec.self_margin + spec.self_activation;
       // Every shape pair must have an FCL distance algorithm (the queries put meshes first).
       const auto& table =
           fcl::getDistanceFunctionLookTable<fcl::detail::GJKSolver_libccd<double>>();

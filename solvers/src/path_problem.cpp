@@ -337,13 +337,19 @@ bool PathProblem::update_clearance(const double* x) {
       clr_ok_ = false;
       break;
     }
-    double best = o_.clearance_activation;
+    const double act = o_.clearance_activation;
+    double best = act;
     JointVector grad = JointVector::Zero();
     for (const ClearanceWitness& wt : witnesses_) {
-      const double v = wt.distance - wt.required;
+      // A pair reported only below a smaller activation a is scaled by act / (a - required):
+      // it then enters at the row's no-witness value (continuous), and is still 0 at contact.
+      const double scale = wt.activation > wt.required && wt.activation < act
+                               ? act / (wt.activation - wt.required)
+                               : 1.0;
+      const double v = scale * (wt.distance - wt.required);
       if (v < best) {
         best = v;
-        grad = wt.gradient_q;
+        grad = scale * wt.gradient_q;
       }
     }
     clr_value_[static_cast<std::size_t>(k)] = best;

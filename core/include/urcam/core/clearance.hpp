@@ -28,6 +28,10 @@ struct ClearanceWitness {
   /// The margin this pair must keep (m): the global margin, or 0 for the tool tip against the
   /// part inside the tip allowance.
   double required = 0.0;
+  /// The distance under which `evaluate` reports this pair (m): the activation asked for, or
+  /// a smaller one the implementation applies to this pair (documented by it). 0: the one
+  /// asked for.
+  double activation = 0.0;
 };
 
 /// Clearance queries at one joint configuration. Implementations keep mutable query state
@@ -37,7 +41,9 @@ class ClearanceEvaluator {
   virtual ~ClearanceEvaluator() = default;
 
   /// Appends to `out` (without clearing it) every checked pair whose distance is below
-  /// `activation` (m), with its gradient. Pairs farther than `activation` may be skipped.
+  /// `activation` (m), with its gradient; an implementation may apply a smaller activation to
+  /// some pairs (it documents which and says so in ClearanceWitness::activation). Pairs
+  /// farther than their activation may be skipped.
   /// Returns false when a pair could not be evaluated (unsupported geometry), never throws.
   virtual bool evaluate(const JointVector& q, double activation,
                         std::vector<ClearanceWitness>& out) = 0;

@@ -117,6 +117,14 @@ struct CollisionSceneSpec {
   /// within ~11 mm of each other in ordinary poses (upper arm and base), so the global margin
   /// would flag them everywhere; the tool against the links keeps `margin`.
   double self_margin = 0.0;
+  /// Activation band of link–link pairs in the solver hook (m, > 0): `evaluate` reports such a
+  /// pair only when it is closer than self_margin + self_activation (or the caller's
+  /// activation, if that is smaller), and gives that distance in ClearanceWitness::activation.
+  /// Default 5 mm. The UR housings sit 10–15 mm apart in ordinary poses; inside the solver's
+  /// usual activation (margin + 20 mm) every such pair would be measured exactly, mesh against
+  /// mesh, at every NLP point: 21.7 s instead of 5.6 s for the 2 400-waypoint benchmark solve
+  /// (docs/collision.md). `query`, `min_margin` and the segment check are not affected.
+  double self_activation = 0.005;
   /// Check non-adjacent robot links (and the tool) against each other. Default true.
   bool self_collision = true;
   BvhKind bvh = BvhKind::kObbRss;
