@@ -200,6 +200,12 @@ Stage2 run_stage2(const RobotModel& model, const std::vector<Isometry3>& targets
     // One back-solve per KKT solve unless its residual asks for refinement (the default
     // always refines once): 10 % of stage 2 at N = 2400.
     so.int_options["min_refinement_steps"] = 0;
+    // No scaling of the KKT matrix: the pose rows are already in metres and radians, and
+    // computing the scaling costs ~5 % of each factorisation (bench_path_nlp). Not for the
+    // coupled-timing problem, whose rows are not (1.8x slower there without it), nor for
+    // the jerk retiming (1.4x).
+    so.int_options["mumps_scaling"] = 0;
+    so.int_options["mumps_permuting_scaling"] = 0;
   }
 
   // Step rows: leave out those the warm start is far from; add them back when the result
@@ -363,12 +369,8 @@ void detail::set_warm_start_ipopt_options(SolverOptions& so, double mu_init, dou
   so.string_options["mu_strategy"] = "adaptive";
   so.int_options["mumps_pivot_order"] = 0;
   // MUMPS's workspace estimate plus 20 % (Ipopt's default adds 1000 %, MUMPS touches what it
-  // gets): 110 instead of 126 MiB peak at N = 10 000 on the benchmark drawing. No scaling of
-  // the KKT matrix: the rows are already in metres and radians, and computing the scaling
-  // costs ~5 % of each factorisation (bench_path_nlp).
+  // gets): 110 instead of 126 MiB peak at N = 10 000 on the benchmark drawing.
   so.int_options["mumps_mem_percent"] = 20;
-  so.int_options["mumps_scaling"] = 0;
-  so.int_options["mumps_permuting_scaling"] = 0;
 }
 
 const char* to_string(PathSolveStatus status) {
