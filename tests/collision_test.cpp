@@ -844,6 +844,49 @@ TEST(Collision, LinkPairsEnterTheSolverHookOnlyWithinTheirOwnActivation) {
   EXPECT_THROW((void)CollisionScene::build(ur5(), spec), solvers::CollisionSceneError);
 }
 
+TEST(Collision, LinkMeshPairsPrunedByTheirHullsKeepALowerBound) {
+  // With link meshes each link also carries its convex hull; a pair whose hull distance is
+  // already past the cutoff is pruned with that distance as its bound. Truth: the exact mesh
+  // distance (no cutoff). At 60 random configurations (fixed seed) and three cutoffs every
+  // pruned bound lies in [cutoff, exact] and every exact answer matches.
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_cylinder(0.015, 0.12)};
+  spec.table_z = -0.3;
+  CollisionQuery query(CollisionScene::build(ur5(), spec));
+  const auto& pairs = query.scene().pairs();
+  const auto& bodies = query.scene().bodies();
+  std::mt19937_64 rng(20261222);
+  std::uniform_real_distribution<double> u(-kPi, kPi);
+  int pruned = 0;
+  int tight = 0;
+  for (int t = 0; t < 60; ++t) {
+    JointVector q;
+    for (int j = 0; j < kNumJoints; ++j) q[j] = u(rng);
+    for (int i = 0; i < static_cast<int>(pairs.size()); ++i) {
+      const auto [a, b] = pairs[static_cast<std::size_t>(i)];
+      const std::string& na = bodies[static_cast<std::size_t>(a)].name;
+      const std::string& nb = bodies[static_cast<std::size_t>(b)].name;
+      if (na.find("link") == std::string::npos) continue;
+      const solvers::PairDistance exact = query.pair_distance(q, i);
+      ASSERT_TRUE(exact.ok && exact.exact) << exact.message;
+      for (const double cutoff : {0.002, 0.005, 0.02}) {
+        const solvers::PairDistance pd = query.pair_distance(q, i, cutoff);
+        ASSERT_TRUE(pd.ok);
+        if (pd.exact) {
+          EXPECT_NEAR(pd.witness.distance, exact.witness.distance, 1e-12) << na << " vs " << nb;
+        } else {
+          ++pruned;
+          EXPECT_GE(pd.witness.distance, cutoff) << na << " vs " << nb;
+          EXPECT_LE(pd.witness.distance, exact.witness.distance + 1e-9) << na << " vs " << nb;
+          tight += pd.witness.distance > 0.8 * exact.witness.distance ? 1 : 0;
+        }
+      }
+    }
+  }
+  EXPECT_GT(pruned, 1000);
+  EXPECT_GT(tight, pruned / 4);  // the bound is informative, not just the cutoff
+}
+
 TEST(Collision, QueryShortcutsNeverSkipAPairThatAttainsTheMinimum) {
   // query() orders the pairs by the witness points of earlier answers, skips a pair when its
   // box gap or its last bound less the relative motion since (only the joints between its two

@@ -528,6 +528,48 @@ TEST(SolvePath, HorizontalPenMeetsTheWristSingularityWhereTheClosedFormSays) {
   }
 }
 
+TEST(SolvePath, PaperSizesSolveOnADrawingInFrontOfAUr5) {
+  // The seed paper's waypoint counts on a Lissajous drawing (x = 0.15 sin 3t, z = 0.35 +
+  // 0.15 sin 4t) on a vertical board 0.5 m in front of the UR5, pen into the board, flange as
+  // TCP, 0.05 m/s, 0.1 mm / 1 deg tolerances (the benchmark's drawing path). Each solves in one
+  // NLP, meets every tolerance and limit by the independent FK, and has no joint flip: no step
+  // larger than 5x the stage-1 path's largest.
+  for (const int n : {455, 1606, 2400}) {
+    SCOPED_TRACE(n);
+    std::vector<Isometry3> targets;
+    for (int k = 0; k < n; ++k) {
+      const double t = 2.0 * kPi * k / n;
+      Isometry3 T = Isometry3::Identity();
+      T.linear().col(0) = Vector3(1, 0, 0);
+      T.linear().col(1) = Vector3(0, 0, 1);
+      T.linear().col(2) = Vector3(0, -1, 0);
+      T.translation() = Vector3(0.15 * std::sin(3 * t), -0.5, 0.35 + 0.15 * std::sin(4 * t));
+      targets.push_back(T);
+    }
+    PathSolveOptions o;
+    o.stage1.speed = 0.05;
+    o.problem.position_tolerance = 1e-4;
+    o.problem.tilt_tolerance = kPi / 180.0;
+    o.max_iterations = 3000;
+    const PathSolveResult r = urcam::solvers::solve_path(ur5(), targets, o);
+    ASSERT_TRUE(r.ok()) << r.message << " / " << r.statistics.solver_message;
+    EXPECT_EQ(r.statistics.nlp_rounds, 1);
+    EXPECT_GT(r.statistics.iterations, 0);
+    expect_meets(targets, r, o, 1e-7);
+    PathSolveOptions s1 = o;
+    s1.run_stage2 = false;
+    const PathSolveResult b = urcam::solvers::solve_path(ur5(), targets, s1);
+    ASSERT_TRUE(b.ok()) << b.message;
+    double step1 = 0.0;
+    double step2 = 0.0;
+    for (int k = 1; k < n; ++k) {
+      step1 = std::max(step1, (b.q[k] - b.q[k - 1]).cwiseAbs().maxCoeff());
+      step2 = std::max(step2, (r.q[k] - r.q[k - 1]).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(step2, 5.0 * step1);
+  }
+}
+
 TEST(SolvePath, ClearanceConstraintKeepsItsMargin) {
   // A line with 3 mm position tolerance: the joint-smoothest path bulges off the line. A plane
   // parallel to the line on the bulge side, closer than the free bulge, must then be respected.

@@ -21,6 +21,10 @@ struct CollisionPiece {
   bool is_bvh = false;
   /// An fcl::Convexd standing in for a link mesh (LinkGeometry::kHull).
   bool hull = false;
+  /// The convex hull of a robot link's mesh kept as a BVH (LinkGeometry::kMesh), in the same
+  /// frame: it contains the mesh, so its distance is a lower bound on the mesh's, one GJK
+  /// instead of a traversal when that bound alone is past the cutoff.
+  std::shared_ptr<const fcl::Convexd> bound;
   int body = -1;
   /// Pose of the geometry in its body frame (for the tool: already composed with X_L6T).
   Isometry3 X_FS = Isometry3::Identity();

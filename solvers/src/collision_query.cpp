@@ -306,6 +306,43 @@ bool shape_mesh_distance(ShapeMeshDistance& smd, const CollisionPiece& M, const 
   }
 }
 
+/// A lower bound on the distance of pieces P (a link mesh with its bounding hull) and Q (one
+/// too, or a primitive) from one GJK on the hulls, which contain the meshes; false when there is
+/// no hull pair or the hulls touch (no information).
+bool hull_lower_bound(const CollisionPiece& P, const Isometry3& X_P, const CollisionPiece& Q,
+                      const Isometry3& X_Q, const FastSolver& solver, double& d) {
+  if (!P.bound) return false;
+  const fcl::Convexd& hp = *P.bound;
+  bool separated = false;
+  d = 0.0;
+  if (Q.is_bvh) {
+    if (!Q.bound) return false;
+    separated = solver.shapeDistance(hp, X_P, *Q.bound, X_Q, &d);
+  } else {
+    const fcl::CollisionGeometryd& k = *Q.geometry;
+    switch (k.getNodeType()) {
+      case fcl::GEOM_BOX:
+        separated = solver.shapeDistance(hp, X_P, static_cast<const fcl::Boxd&>(k), X_Q, &d);
+        break;
+      case fcl::GEOM_CYLINDER:
+        separated = solver.shapeDistance(hp, X_P, static_cast<const fcl::Cylinderd&>(k), X_Q, &d);
+        break;
+      case fcl::GEOM_CONE:
+        separated = solver.shapeDistance(hp, X_P, static_cast<const fcl::Coned&>(k), X_Q, &d);
+        break;
+      case fcl::GEOM_CAPSULE:
+        separated = solver.shapeDistance(hp, X_P, static_cast<const fcl::Capsuled&>(k), X_Q, &d);
+        break;
+      case fcl::GEOM_CONVEX:
+        separated = solver.shapeDistance(hp, X_P, static_cast<const fcl::Convexd&>(k), X_Q, &d);
+        break;
+      default:
+        return false;
+    }
+  }
+  return separated && d > 0.0 && std::isfinite(d);
+}
+
 /// Per-query scratch of piece_distance.
 struct FastPath {
   ShapeMeshDistance smd;
@@ -387,6 +424,16 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
   // Everything at a bound ≥ prune_at is pruned: for cutoff 0 the smallest positive double, so
   // that only overlaps (distance 0) are measured.
   const double prune_at = cutoff > 0.0 ? cutoff : std::numeric_limits<double>::denorm_min();
+  // Link meshes: their hulls' distance first. Past the cutoff it prunes the pair at the cost of
+  // one GJK (the UR housings 10-15 mm apart: a mesh–mesh traversal takes 50-200 us to prove as
+  // much), and the bound it leaves is that distance, not just the cutoff.
+  double hull_d = 0.0;
+  if (fast != nullptr && prune_at < kInf && P.is_bvh &&
+      hull_lower_bound(P, X_P, Q, X_Q, fast->solver, hull_d) && hull_d >= prune_at) {
+    bounded = true;
+    r.distance = hull_d;
+    return r;
+  }
   ShapeMeshDistance::Result f;
   if (fast != nullptr && fast->enabled && P.is_bvh && !Q.is_bvh &&
       shape_mesh_distance(fast->smd, P, X_P, Q, X_Q, prune_at, hint != nullptr ? hint->a : -1,

@@ -172,11 +172,14 @@ struct BuiltShape {
   Isometry3 X_FS = Isometry3::Identity();  // may differ from the spec (flipped cone)
   double radius = 0.0;                     // bounding radius about the body frame origin
   std::size_t triangles = 0;
+  std::shared_ptr<fcl::Convexd> bound;  // convex hull around a mesh kept as a BVH
 };
 
 /// `hull`: a mesh becomes its convex hull (robot links with LinkGeometry::kHull); a mesh without
-/// a 3-d hull (flat) stays a mesh.
-BuiltShape build_shape(const ShapeSpec& s, const std::string& body, BvhKind bvh, bool hull) {
+/// a 3-d hull (flat) stays a mesh. `bound`: a mesh kept as a BVH also gets its convex hull as
+/// `BuiltShape::bound` (robot links with LinkGeometry::kMesh).
+BuiltShape build_shape(const ShapeSpec& s, const std::string& body, BvhKind bvh, bool hull,
+                       bool bound = false) {
   BuiltShape b;
   b.X_FS = s.X_FS;
   const double t = s.X_FS.translation().norm();
@@ -254,6 +257,11 @@ BuiltShape build_shape(const ShapeSpec& s, const std::string& body, BvhKind bvh,
       b.geometry = make_bvh(bvh, s.mesh->vertices(), s.mesh->triangles());
       b.is_bvh = true;
       b.triangles = s.mesh->triangles().size();
+      if (bound) {
+        std::string error;  // no 3-d hull (a flat mesh): no bound, the traversal decides
+        b.bound = convex_hull(s.mesh->vertices(), error);
+        if (b.bound) b.bound->computeLocalAABB();
+      }
       break;
     }
   }
@@ -412,9 +420,10 @@ std::shared_ptr<const CollisionScene> CollisionScene::build(const RobotModel& ro
     body.robot = is_robot;
     const int index = static_cast<int>(impl->bodies.size());
     for (const ShapeSpec& s : shapes) {
-      const BuiltShape b = build_shape(s, name, spec.bvh, hull);
+      const BuiltShape b = build_shape(s, name, spec.bvh, hull, is_robot && !hull);
       CollisionPiece p;
       p.geometry = b.geometry;
+      p.bound = b.bound;
       p.is_bvh = b.is_bvh;
       p.hull = hull && s.kind == ShapeSpec::Kind::kMesh && !b.is_bvh;
       p.body = index;
