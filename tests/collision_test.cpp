@@ -887,6 +887,36 @@ TEST(Collision, LinkMeshPairsPrunedByTheirHullsKeepALowerBound) {
   EXPECT_GT(tight, pruned / 4);  // the bound is informative, not just the cutoff
 }
 
+TEST(Collision, IsClearAgreesWithTheSignOfTheMinimumMargin) {
+  // is_clear stops at the first pair that misses its margin and prunes the others at their
+  // margin; min_margin measures the minimum. 200 random configurations (fixed seed) of the UR5
+  // with a tool, a 5 mm margin, a table and a box part, link meshes and hulls: both kinds of
+  // answer occur and always agree.
+  for (const auto geometry : {solvers::LinkGeometry::kMesh, solvers::LinkGeometry::kHull}) {
+    CollisionSceneSpec spec;
+    spec.link_geometry = geometry;
+    spec.tool.shapes = {tool_cylinder(0.015, 0.12)};
+    spec.margin = 0.005;
+    spec.table_z = -0.2;
+    spec.part = box_mesh(Vector3(0.3, 0.3, 0.2));
+    spec.X_BP = Eigen::Translation3d(0.45, 0.0, -0.1);
+    CollisionQuery a(CollisionScene::build(ur5(), spec));
+    CollisionQuery b(CollisionScene::build(ur5(), spec));
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-kPi, kPi);
+    int clear = 0;
+    for (int t = 0; t < 200; ++t) {
+      JointVector q;
+      for (int j = 0; j < kNumJoints; ++j) q[j] = u(rng);
+      const bool c = a.is_clear(q);
+      EXPECT_EQ(c, b.min_margin(q, nullptr) >= 0.0) << "configuration " << t;
+      clear += c ? 1 : 0;
+    }
+    EXPECT_GT(clear, 10);
+    EXPECT_LT(clear, 190);
+  }
+}
+
 TEST(Collision, QueryShortcutsNeverSkipAPairThatAttainsTheMinimum) {
   // query() orders the pairs by the witness points of earlier answers, skips a pair when its
   // box gap or its last bound less the relative motion since (only the joints between its two

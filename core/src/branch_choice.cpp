@@ -156,8 +156,8 @@ void build_rung(const RobotModel& model, const Isometry3& X_BT, const std::vecto
     for (int i = 0; i < ik.count; ++i) {
       const std::size_t first = rung.q.size();
       const int added = expand_into_limits(ik.q[static_cast<std::size_t>(i)], limits, rung.q);
-      const auto id = static_cast<std::uint16_t>(s * IkSolutions::kMaxSolutions +
-                                                 static_cast<std::size_t>(i));
+      const auto id =
+          static_cast<std::uint16_t>(s * IkSolutions::kMaxSolutions + static_cast<std::size_t>(i));
       if (added > 0 && mode == ClearanceMode::kKnown && ClearanceKnown::has(known->colliding, id)) {
         rung.q.resize(first);
         continue;
@@ -495,8 +495,7 @@ BranchChoiceResult choose_branches(const RobotModel& model,
     for (std::size_t k = 0; k < n; ++k) {
       ClearanceKnown& kk = known[k];
       if (ClearanceKnown::has(kk.clear, ids[k])) continue;
-      ClearanceWitness witness;
-      if (options.clearance->min_margin(r.q[k], &witness) < 0.0) {
+      if (!options.clearance->is_clear(r.q[k])) {
         ClearanceKnown::add(kk.colliding, ids[k]);
         kk.query_all = true;
         all_clear = false;

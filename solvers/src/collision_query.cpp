@@ -885,6 +885,20 @@ double CollisionQuery::min_margin(const JointVector& q, ClearanceWitness* worst)
   return c.min_margin;
 }
 
+bool CollisionQuery::is_clear(const JointVector& q) {
+  State& s = *state_;
+  s.set_q(q);
+  int evaluations = 0;
+  for (int p = 0; p < static_cast<int>(s.scene->pair_info.size()); ++p) {
+    const double required = s.scene->pair_info[static_cast<std::size_t>(p)].required;
+    bool error = false;
+    std::string message;
+    const PieceResult r = s.pair_distance(p, required, evaluations, error, message);
+    if (error || !(r.distance >= required)) return false;
+  }
+  return true;
+}
+
 CellClearance CollisionQuery::query(const JointVector& q) {
   State& s = *state_;
   s.set_q(q);

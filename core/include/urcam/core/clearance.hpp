@@ -51,6 +51,11 @@ class ClearanceEvaluator {
   /// The smallest (distance - required) over all checked pairs at `q` (m); negative means a
   /// margin is violated. `worst`, when not null, receives the pair attaining it.
   virtual double min_margin(const JointVector& q, ClearanceWitness* worst) = 0;
+
+  /// True when every checked pair keeps its required margin at `q` (min_margin(q) >= 0), false
+  /// when one does not or cannot be evaluated. An implementation may answer faster than
+  /// min_margin (it need not find the minimum); the default asks min_margin.
+  virtual bool is_clear(const JointVector& q) { return min_margin(q, nullptr) >= 0.0; }
 };
 
 }  // namespace urcam

@@ -270,6 +270,12 @@ class CollisionQuery final : public ClearanceEvaluator {
   /// a pair cannot be evaluated (so a caller can never read it as clear).
   double min_margin(const JointVector& q, ClearanceWitness* worst) override;
 
+  /// Whether every pair keeps its required margin at q: each pair only until a bound proves it
+  /// farther than its margin (cutoff = required: bounding boxes, hull bounds, the traversals),
+  /// stopping at the first that does not. The same verdict as min_margin(q) >= 0 (false when
+  /// a pair cannot be evaluated), for a fraction of its cost with link meshes.
+  bool is_clear(const JointVector& q) override;
+
   /// Everything about configuration q: min margin, worst pair, collision, penetration depth.
   /// Keeps per-pair bounds and the witnesses of the last answers, to measure the likely closest
   /// pair first and skip the pairs proven farther (the answer is the one of a fresh query).
