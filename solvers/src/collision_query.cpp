@@ -259,29 +259,37 @@ class ShapeMeshDistance {
 /// The GJK solver of the mesh–primitive fast path (FCL's libccd one, as fcl::distance uses).
 using FastSolver = fcl::detail::GJKSolver_libccd<double>;
 
-template <typename BV>
-bool run_fast(ShapeMeshDistance& smd, const fcl::BVHModel<BV>& mesh, const fcl::ShapeBased& K,
-              const fcl::Transform3d& X_MK, double cutoff, int hint, const FastSolver& solver,
-              ShapeMeshDistance::Result& out) {
+/// Calls f(k) with K cast to its FCL convex primitive type (box, cylinder, cone, capsule,
+/// convex polytope); false, without calling f, for any other geometry.
+template <typename F>
+bool visit_primitive(const fcl::CollisionGeometryd& K, F&& f) {
   switch (K.getNodeType()) {
     case fcl::GEOM_BOX:
-      out = smd.run(mesh, static_cast<const fcl::Boxd&>(K), X_MK, cutoff, hint, solver);
+      f(static_cast<const fcl::Boxd&>(K));
       return true;
     case fcl::GEOM_CYLINDER:
-      out = smd.run(mesh, static_cast<const fcl::Cylinderd&>(K), X_MK, cutoff, hint, solver);
+      f(static_cast<const fcl::Cylinderd&>(K));
       return true;
     case fcl::GEOM_CONE:
-      out = smd.run(mesh, static_cast<const fcl::Coned&>(K), X_MK, cutoff, hint, solver);
+      f(static_cast<const fcl::Coned&>(K));
       return true;
     case fcl::GEOM_CAPSULE:
-      out = smd.run(mesh, static_cast<const fcl::Capsuled&>(K), X_MK, cutoff, hint, solver);
+      f(static_cast<const fcl::Capsuled&>(K));
       return true;
     case fcl::GEOM_CONVEX:
-      out = smd.run(mesh, static_cast<const fcl::Convexd&>(K), X_MK, cutoff, hint, solver);
+      f(static_cast<const fcl::Convexd&>(K));
       return true;
     default:
       return false;
   }
+}
+
+template <typename BV>
+bool run_fast(ShapeMeshDistance& smd, const fcl::BVHModel<BV>& mesh, const fcl::ShapeBased& K,
+              const fcl::Transform3d& X_MK, double cutoff, int hint, const FastSolver& solver,
+              ShapeMeshDistance::Result& out) {
+  return visit_primitive(
+      K, [&](const auto& k) { out = smd.run(mesh, k, X_MK, cutoff, hint, solver); });
 }
 
 /// The fast path for a triangle mesh M against a primitive K (both posed in Base); false when
@@ -318,27 +326,10 @@ bool hull_lower_bound(const CollisionPiece& P, const Isometry3& X_P, const Colli
   if (Q.is_bvh) {
     if (!Q.bound) return false;
     separated = solver.shapeDistance(hp, X_P, *Q.bound, X_Q, &d);
-  } else {
-    const fcl::CollisionGeometryd& k = *Q.geometry;
-    switch (k.getNodeType()) {
-      case fcl::GEOM_BOX:
-        separated = solver.shapeDistance(hp, X_P, static_cast<const fcl::Boxd&>(k), X_Q, &d);
-        break;
-      case fcl::GEOM_CYLINDER:
-        separated = solver.shapeDistance(hp, X_P, static_cast<const fcl::Cylinderd&>(k), X_Q, &d);
-        break;
-      case fcl::GEOM_CONE:
-        separated = solver.shapeDistance(hp, X_P, static_cast<const fcl::Coned&>(k), X_Q, &d);
-        break;
-      case fcl::GEOM_CAPSULE:
-        separated = solver.shapeDistance(hp, X_P, static_cast<const fcl::Capsuled&>(k), X_Q, &d);
-        break;
-      case fcl::GEOM_CONVEX:
-        separated = solver.shapeDistance(hp, X_P, static_cast<const fcl::Convexd&>(k), X_Q, &d);
-        break;
-      default:
-        return false;
-    }
+  } else if (!visit_primitive(*Q.geometry, [&](const auto& k) {
+               separated = solver.shapeDistance(hp, X_P, k, X_Q, &d);
+             })) {
+    return false;
   }
   return separated && d > 0.0 && std::isfinite(d);
 }
