@@ -256,13 +256,15 @@ class CollisionQuery final : public ClearanceEvaluator {
   CollisionQuery(const CollisionQuery&) = delete;
   CollisionQuery& operator=(const CollisionQuery&) = delete;
 
-  /// Appends one witness per checked pair whose distance is below `activation` (m), body pairs
-  /// reduced to their closest shape pair, with gradient_q = n·(J_b(p_b) − J_a(p_a)) from the
-  /// witness points (n: unit normal from a to b). Returns false (and appends nothing for that
-  /// pair) when a pair cannot be evaluated. Deterministic order (scene pair order). Keeps lower
-  /// bounds on the pair distances at the configurations it was asked about and skips the pairs
-  /// they still prove farther than `activation` after the motion since (the answer is the one
-  /// without them; see docs/collision.md "Solver-hook cache").
+  /// Appends one witness per checked pair whose distance is below its activation (m):
+  /// `activation`, or for link–link pairs min(activation, self_margin + self_activation), given
+  /// in the witness's `activation`. Body pairs are reduced to their closest shape pair, with
+  /// gradient_q = n·(J_b(p_b) − J_a(p_a)) from the witness points (n: unit normal from a to b).
+  /// Returns false (and appends nothing for that pair) when a pair cannot be evaluated.
+  /// Deterministic order (scene pair order). Keeps lower bounds on the pair distances at the
+  /// configurations it was asked about and skips the pairs they still prove farther than their
+  /// activation after the motion since (the answer is the one without them; see
+  /// docs/collision.md "Solver-hook cache").
   bool evaluate(const JointVector& q, double activation,
                 std::vector<ClearanceWitness>& out) override;
 

@@ -88,7 +88,10 @@ struct PathProblemOptions {
   /// required) >= 0, gradient from the witness attaining the minimum, no Hessian contribution.
   /// The witnesses (the active set) are re-queried at every new x the back-end evaluates
   /// (iterates and line-search trial points): a pair enters as soon as it comes closer than the
-  /// activation distance. With no witness the constraint value is `clearance_activation`.
+  /// activation distance. With no witness the constraint value is `clearance_activation`. A
+  /// witness reported only below a smaller activation a of its own
+  /// (ClearanceWitness::activation) counts as (distance - required) * clearance_activation /
+  /// (a - required): continuous where it enters, 0 at its margin.
   ClearanceEvaluator* clearance = nullptr;
   /// Distance (m, > 0) under which a pair is part of the active set. Must exceed every pair's
   /// `required` margin. Default 0.05 m.
