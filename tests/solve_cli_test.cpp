@@ -161,6 +161,9 @@ TEST(SolveCli, BadInputExitsTwo) {
       {{"--free-z", "200deg"}, "--free-z: expected an angle in [0, 180deg], got '200deg'"},
       {{"--free-z-samples", "0"}, "--free-z-samples: expected an integer in [1, 360], got '0'"},
       {{"--speed", "0"}, "--speed: expected a process speed > 0 m/s, got '0'"},
+      {{"--speed", "50deg/s"}, "--speed: '50deg/s': expected a speed (e.g. 50mm/s"},
+      {{"--tool", "cylinder:10mm,100mm", "--self-activation", "0"},
+       "--self-activation: expected a length > 0, got '0'"},
       {{"--slack", "0.5"}, "--slack: expected a factor >= 1, got '0.5'"},
       {{"--tcp", "1,2"}, "--tcp: expected 6 values, got 2"},
       {{"--start", "1,2,3"}, "--start: expected 6 values, got 3"},
@@ -188,6 +191,23 @@ TEST(SolveCli, BadInputExitsTwo) {
   const auto r4 = run_urcam({"solve", in.string(), "-o", out.string(), "--robot", "ur99"});
   EXPECT_EQ(r4.exit_code, 2) << describe(r4);
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+TEST(SolveCli, SpeedTakesSpeedUnitsAndTheLengthPerSecondSpelling) {
+  // --speed 50mm/s, 3m/min and the older 50mm (a length per second) are the same speed: the
+  // three outputs are byte-identical.
+  TempFiles files;
+  const auto in = files.make("path.csv", urcam::format_trajectory_csv(pose_path(5)));
+  std::vector<std::string> texts;
+  for (const std::string speed : {"50mm/s", "3m/min", "50mm"}) {
+    const auto out = files.name("traj.csv");
+    const auto r =
+        run_urcam({"solve", in.string(), "-o", out.string(), "--robot", "ur5", "--speed", speed});
+    ASSERT_EQ(r.exit_code, 0) << describe(r);
+    texts.push_back(urcam::test::read_text(out));
+  }
+  EXPECT_EQ(texts[0], texts[1]);
+  EXPECT_EQ(texts[0], texts[2]);
 }
 
 TEST(SolveCli, HelpDescribesBothStages) {

@@ -28,6 +28,19 @@ double parse_scalar(std::string_view flag, std::string_view text, Quantity kind)
   }
 }
 
+double parse_speed(std::string_view flag, std::string_view text) {
+  try {
+    return parse_quantity(text, Quantity::kSpeed);
+  } catch (const std::invalid_argument&) {
+    try {
+      return parse_quantity(text, Quantity::kLength);  // length per second
+    } catch (const std::invalid_argument&) {
+      throw UsageError(std::string(flag) + ": '" + std::string(trim(text)) +
+                       "': expected a speed (e.g. 50mm/s, 0.05m/s, 3m/min)");
+    }
+  }
+}
+
 std::vector<double> parse_list(std::string_view flag, std::string_view text,
                                std::span<const Quantity> kinds) {
   std::string_view s = trim(text);

@@ -46,6 +46,10 @@ using ::urcam::parse_quantity;
 /// One value given to `flag`. Throws UsageError "FLAG: 'TEXT' is not a number" etc.
 [[nodiscard]] double parse_scalar(std::string_view flag, std::string_view text, Quantity kind);
 
+/// A TCP speed (m/s): a speed ("50mm/s", "3m/min") or, as the flags first took it, a length
+/// per second ("50mm", "0.05"). Throws UsageError naming the flag for anything else.
+[[nodiscard]] double parse_speed(std::string_view flag, std::string_view text);
+
 /// Parses the comma-separated list `text` given to `flag`, one Quantity per expected value. An
 /// optional enclosing "[...]" or "p[...]" (as printed by urcam) is accepted. Throws UsageError
 /// "FLAG: expected N values, got M" or "FLAG: value I 'TEXT' is not a number" etc. (I counts

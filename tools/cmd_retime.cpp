@@ -93,7 +93,7 @@ int run_retime(const RetimeArgs& args, std::ostream& out) {
       args.amax ? parse_limits("--amax", *args.amax) : model->limits().acceleration;
   if (args.jmax) o.max_jerk = parse_limits("--jmax", *args.jmax);
   if (args.speed) {
-    const double v = parse_scalar("--speed", *args.speed, Quantity::kLength);
+    const double v = parse_speed("--speed", *args.speed);
     if (!(v > 0.0)) throw UsageError("--speed: expected a TCP speed > 0 m/s, got " + *args.speed);
     o.max_tcp_speed = v;
     o.robot = &*model;
@@ -174,7 +174,7 @@ CommandRunner add_retime_command(CLI::App& app) {
   cmd->add_option("--robot", args->robot.robot,
                   "Built-in model or URDF for the default limits and --speed. Default ur5");
   cmd->add_option("--speed", args->speed,
-                  "Process speed (length per s, e.g. 50mm): TCP speed <= it everywhere and equal "
+                  "Process speed (e.g. 50mm/s): TCP speed <= it everywhere and equal "
                   "to it on process segments wherever the joint limits allow");
   cmd->add_option("--tcp", args->tcp, "TCP in the flange frame x,y,z,rx,ry,rz, for --speed");
   cmd->add_option("--resample", args->resample,

@@ -88,7 +88,7 @@ BranchChoiceOptions parse_stage1(const SolveArgs& args) {
   }
   o.free_z_range = std::min(free_z, kPi);
   o.free_z_samples = parse_samples(args.free_z_samples);
-  o.speed = parse_scalar("--speed", args.speed, Quantity::kLength);
+  o.speed = parse_speed("--speed", args.speed);
   if (!(o.speed > 0.0)) {
     std::string m = "--speed: expected a process speed > 0 m/s, got '";
     m.append(args.speed).append("'");
@@ -526,7 +526,7 @@ CommandRunner add_solve_command(CLI::App& app) {
   cmd->add_option("--free-z-samples", args->free_z_samples,
                   "Samples of the free-Z range, 1..360. Default 8");
   cmd->add_option("--speed", args->speed,
-                  "Process (TCP) speed that times each step, e.g. 50mm. Default 0.05 m/s");
+                  "Process (TCP) speed that times each step, e.g. 50mm/s. Default 0.05 m/s");
   cmd->add_option("--slack", args->slack,
                   "Factor >= 1 on the joint step a speed limit allows. Default 1");
   cmd->add_option("--start", args->start,
