@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
 #include <numbers>
 #include <random>
@@ -655,6 +657,125 @@ TEST(Collision, TipAllowanceLetsOnlyTheTipTouchThePart) {
   }
 }
 
+/// A flat square sheet of 2·n² triangles, side `side` (m), in its z = 0 plane, centred at the
+/// origin.
+std::shared_ptr<const TriangleMesh> sheet_mesh(double side, int n) {
+  std::vector<Vector3> v;
+  std::vector<Triangle> t;
+  for (int i = 0; i <= n; ++i) {
+    for (int j = 0; j <= n; ++j)
+      v.emplace_back(side * (i / double(n) - 0.5), side * (j / double(n) - 0.5), 0.0);
+  }
+  auto id = [n](int i, int j) { return static_cast<std::uint32_t>(i * (n + 1) + j); };
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      t.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      t.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  }
+  return std::make_shared<const TriangleMesh>(build_triangle_mesh(v, t).mesh);
+}
+
+ShapeSpec tool_cone(double r_flange, double r_end, double l) {
+  ShapeSpec s;
+  s.kind = ShapeSpec::Kind::kCone;
+  s.radius = r_flange;
+  s.radius_top = r_end;
+  s.length = l;
+  s.X_FS.translation() = Vector3(0, 0, 0.5 * l);
+  return s;
+}
+
+/// max over the shape of d·x, d in the shape frame (closed form). Cones with both radii > 0 are
+/// the documented 32-sided prism circumscribing the frustum, vertex k at angle 2πk/32 from x.
+double shape_support(const ShapeSpec& s, const Vector3& d) {
+  const double h = 0.5 * s.length;
+  switch (s.kind) {
+    case ShapeSpec::Kind::kBox:
+      return 0.5 * d.cwiseAbs().dot(s.size);
+    case ShapeSpec::Kind::kCylinder:
+      return h * std::abs(d.z()) + s.radius * d.head<2>().norm();
+    case ShapeSpec::Kind::kCone: {
+      if (s.radius == 0.0 || s.radius_top == 0.0) {
+        return std::max(-h * d.z() + s.radius * d.head<2>().norm(),
+                        h * d.z() + s.radius_top * d.head<2>().norm());
+      }
+      double best = -std::numeric_limits<double>::infinity();
+      const double grow = 1.0 / std::cos(kPi / 32);
+      for (int k = 0; k < 32; ++k) {
+        const double a = 2.0 * kPi * k / 32;
+        const double radial = d.x() * std::cos(a) + d.y() * std::sin(a);
+        best = std::max({best, -h * d.z() + grow * s.radius * radial,
+                         h * d.z() + grow * s.radius_top * radial});
+      }
+      return best;
+    }
+    default:
+      ADD_FAILURE() << "no closed form";
+      return 0.0;
+  }
+}
+
+TEST(Collision, FlatToolEndsOverAMeshedSheetAreExactIncludingTies) {
+  // Tools (cylinder, box, cones with the apex or the base at the end, the torch frustum) over a
+  // 0.6 m sheet of 5 000 triangles at known gaps. Tilt 0: the tool's end face is parallel to
+  // the sheet, so hundreds of triangles tie at the minimum (the case the flat-end shortcut and
+  // the tie slack of the mesh traversal exist for); other tilts put a rim or a corner lowest.
+  // Truth: the plane distance from the closed-form support of each shape; witnesses on the
+  // sheet and on the tool, along the sheet normal.
+  std::mt19937_64 rng(20261223);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const std::vector<ShapeSpec> tools = {
+      tool_cylinder(0.015, 0.12), tool_box(Vector3(0.04, 0.06, 0.1)), tool_cone(0.02, 0.0, 0.1),
+      tool_cone(0.0, 0.02, 0.1), tool_cone(0.02, 0.006, 0.16)};
+  const JointVector q = (JointVector() << 0.2, -1.3, 1.5, -1.7, -1.5708, 0.4).finished();
+  const Isometry3 X_BT = ur5().forward(q);
+  int cases = 0;
+  for (const ShapeSpec& tool : tools) {
+    const Isometry3 X_BS = X_BT * tool.X_FS;
+    for (const double tilt : {0.0, 0.05, 0.3, 1.2}) {
+      for (const double gap : {0.003, 0.02, 0.2}) {
+        // Sheet normal n (towards the tool) = −(tool axis) tilted by `tilt` about a random axis.
+        const Vector3 axis = Vector3(u(rng), u(rng), 0.0).normalized();
+        const Vector3 down_S = Eigen::AngleAxisd(tilt, axis) * Vector3(0, 0, 1);
+        const Vector3 down_B = X_BS.linear() * down_S;  // from the tool to the sheet
+        const double reach = down_B.dot(X_BS.translation()) + shape_support(tool, down_S);
+        Isometry3 X_BP = Isometry3::Identity();
+        // Any rotation taking P's +z to −down_B; then a random in-plane shift (ties move).
+        const Vector3 z = -down_B;
+        const Vector3 x =
+            (std::abs(z.x()) < 0.9 ? Vector3::UnitX() : Vector3::UnitY()).cross(z).normalized();
+        X_BP.linear().col(0) = x;
+        X_BP.linear().col(1) = z.cross(x);
+        X_BP.linear().col(2) = z;
+        X_BP.translation() = X_BS.translation() +
+                             (reach + gap - down_B.dot(X_BS.translation())) * down_B +
+                             0.01 * u(rng) * x + 0.01 * u(rng) * z.cross(x);
+        CollisionSceneSpec spec;
+        spec.tool.shapes = {tool};
+        spec.part = sheet_mesh(0.6, 50);
+        spec.X_BP = X_BP;
+        CollisionQuery query(CollisionScene::build(bare_ur5(), spec));
+        const CellClearance c = query.query(q);
+        ASSERT_TRUE(c.ok) << c.message;
+        const std::string what = "kind " + std::to_string(static_cast<int>(tool.kind)) + " tilt " +
+                                 std::to_string(tilt) + " gap " + std::to_string(gap);
+        EXPECT_NEAR(c.min_margin, gap, 1e-9) << what;
+        EXPECT_EQ(c.worst.body_b, "part") << what;
+        // The witness on the sheet lies in its plane; the tool's is straight above it.
+        EXPECT_NEAR(z.dot(c.worst.p_B_b - X_BP.translation()), 0.0, 1e-9) << what;
+        const Vector3 w = c.worst.p_B_a - c.worst.p_B_b;
+        EXPECT_NEAR(w.dot(z), gap, 1e-9) << what;
+        EXPECT_NEAR((w - w.dot(z) * z).norm(), 0.0, 1e-5) << what;
+        // A second query at the same q (the traversal then starts from the last triangle).
+        EXPECT_NEAR(query.query(q).min_margin, gap, 1e-9) << what;
+        ++cases;
+      }
+    }
+  }
+  EXPECT_EQ(cases, 60);
+}
+
 // --- Segments: no tunnelling -----------------------------------------------------------------
 
 struct PlateCase {
@@ -885,6 +1006,132 @@ TEST(Collision, LinkMeshPairsPrunedByTheirHullsKeepALowerBound) {
   }
   EXPECT_GT(pruned, 1000);
   EXPECT_GT(tight, pruned / 4);  // the bound is informative, not just the cutoff
+}
+
+/// Distance between segments p1q1 and p2q2 (Ericson, Real-Time Collision Detection, 5.1.9).
+double segment_distance(const Vector3& p1, const Vector3& q1, const Vector3& p2,
+                        const Vector3& q2) {
+  const Vector3 d1 = q1 - p1;
+  const Vector3 d2 = q2 - p2;
+  const Vector3 r = p1 - p2;
+  const double a = d1.squaredNorm();
+  const double e = d2.squaredNorm();
+  const double f = d2.dot(r);
+  double s = 0.0;
+  double t = 0.0;
+  if (a <= 1e-30 && e <= 1e-30) return r.norm();
+  if (a <= 1e-30) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= 1e-30) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2);
+      const double denom = a * e - b * b;
+      s = denom > 0.0 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0.0) {
+        t = 0.0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1.0) {
+        t = 1.0;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  return ((p1 + d1 * s) - (p2 + d2 * t)).norm();
+}
+
+/// Distance of two disjoint triangles: the least of the vertex–triangle and edge–edge distances.
+double triangle_distance(const std::array<Vector3, 3>& x, const std::array<Vector3, 3>& y) {
+  double d = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 3; ++i) {
+    d = std::min(d, (x[i] - closest_on_triangle(x[i], y[0], y[1], y[2])).norm());
+    d = std::min(d, (y[i] - closest_on_triangle(y[i], x[0], x[1], x[2])).norm());
+    for (int j = 0; j < 3; ++j) {
+      d = std::min(d, segment_distance(x[i], x[(i + 1) % 3], y[j], y[(j + 1) % 3]));
+    }
+  }
+  return d;
+}
+
+/// Triangles of `mesh` posed by X, with their bounding boxes.
+struct PosedTriangles {
+  std::vector<std::array<Vector3, 3>> t;
+  std::vector<Eigen::AlignedBox3d> box;
+};
+PosedTriangles posed(const TriangleMesh& mesh, const Isometry3& X) {
+  PosedTriangles out;
+  for (const Triangle& f : mesh.triangles()) {
+    std::array<Vector3, 3> t;
+    Eigen::AlignedBox3d b;
+    for (int i = 0; i < 3; ++i) {
+      t[i] = X * mesh.vertices()[f[i]];
+      b.extend(t[i]);
+    }
+    out.t.push_back(t);
+    out.box.push_back(b);
+  }
+  return out;
+}
+
+TEST(Collision, LinkMeshPairsAreExactAgainstABruteForceTriangleSearch) {
+  // Link mesh pairs take the hulls' GJK answer when both witness points lie on the meshes (the
+  // hulls contain the meshes, so the hull distance is then attained) and FCL's traversal
+  // otherwise. Truth: the minimum over all triangle pairs (closed-form vertex–triangle and
+  // edge–edge distances, pairs whose boxes are farther apart than the answer skipped: a closer
+  // pair would not be). 40 random configurations (fixed seed), every pair of two links that is
+  // apart.
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_cylinder(0.015, 0.12)};
+  CollisionQuery query(CollisionScene::build(ur5(), spec));
+  const auto& pairs = query.scene().pairs();
+  const auto& bodies = query.scene().bodies();
+  std::map<std::string, TriangleMesh> meshes;
+  for (auto& [name, mesh] : ur5_link_meshes()) meshes.emplace(name, std::move(mesh));
+  std::map<std::string, int> frame;
+  for (const LinkCollision& link : ur5().collision()) frame[link.link] = link.frame;
+  std::mt19937_64 rng(20261224);
+  std::uniform_real_distribution<double> u(-kPi, kPi);
+  ChainWorkspace ws;
+  int compared = 0;
+  for (int k = 0; k < 40; ++k) {
+    JointVector q;
+    for (int j = 0; j < kNumJoints; ++j) q[j] = u(rng);
+    ur5().chain().forward(q, ws);
+    auto pose = [&](const std::string& name) {
+      const int f = frame.at(name);
+      return f < 0 ? Isometry3::Identity() : ws.X_BL[f];
+    };
+    for (int i = 0; i < static_cast<int>(pairs.size()); ++i) {
+      const std::string& na = bodies[static_cast<std::size_t>(pairs[i].first)].name;
+      const std::string& nb = bodies[static_cast<std::size_t>(pairs[i].second)].name;
+      if (meshes.count(na) == 0 || meshes.count(nb) == 0) continue;
+      const solvers::PairDistance pd = query.pair_distance(q, i);
+      ASSERT_TRUE(pd.ok && pd.exact) << pd.message;
+      const double d = pd.witness.distance;
+      if (d < 1e-4) continue;
+      const PosedTriangles a = posed(meshes.at(na), pose(na));
+      const PosedTriangles b = posed(meshes.at(nb), pose(nb));
+      const double cull = d + 1e-6;
+      Eigen::AlignedBox3d b_all;
+      for (const auto& box : b.box) b_all.extend(box);
+      double truth = std::numeric_limits<double>::infinity();
+      for (std::size_t x = 0; x < a.t.size(); ++x) {
+        if (a.box[x].exteriorDistance(b_all) > cull) continue;
+        for (std::size_t y = 0; y < b.t.size(); ++y) {
+          if (a.box[x].exteriorDistance(b.box[y]) > cull) continue;
+          truth = std::min(truth, triangle_distance(a.t[x], b.t[y]));
+        }
+      }
+      // GJK may stop up to ~1e-7 m above the distance on parallel faces (see above).
+      EXPECT_NEAR(d, truth, 2e-7) << na << " vs " << nb << " k " << k;
+      EXPECT_NEAR((pd.witness.p_B_a - pd.witness.p_B_b).norm(), d, 1e-9) << na << " vs " << nb;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 200);
 }
 
 TEST(Collision, IsClearAgreesWithTheSignOfTheMinimumMargin) {

@@ -15,6 +15,18 @@
 
 namespace urcam::solvers {
 
+/// A flat end face of a convex primitive, in the geometry's frame: the face lies in the plane
+/// normal·x = offset, which is the primitive's support plane in direction `normal` (unit), and
+/// it contains the disk of radius `radius` about `centre` in that plane. A triangle beyond the
+/// plane whose nearest vertex projects into the disk is at exactly the plane distance: the
+/// mesh–primitive distance takes it without GJK (see ShapeMeshDistance).
+struct FlatEnd {
+  Vector3 normal = Vector3::UnitZ();
+  Vector3 centre = Vector3::Zero();
+  double offset = 0.0;
+  double radius = 0.0;
+};
+
 /// One FCL geometry rigidly attached to its body's frame.
 struct CollisionPiece {
   std::shared_ptr<const fcl::CollisionGeometryd> geometry;
@@ -32,6 +44,12 @@ struct CollisionPiece {
   /// that queries never touch FCL's mutable AABB members.
   Vector3 aabb_center = Vector3::Zero();
   Vector3 aabb_half = Vector3::Zero();
+  /// Flat ends facing ±z (cylinders, boxes, frusta, a cone's base): `ends[0..num_ends)`.
+  std::array<FlatEnd, 2> ends{};
+  int num_ends = 0;
+  /// > 0: the geometry is the polygonal frustum of make_frustum with this many sides (vertex k
+  /// of ring r at index r·sides + k, angle 2πk/sides), whose support is found in O(1).
+  int frustum_sides = 0;
 };
 
 struct CollisionBody {

@@ -15,9 +15,13 @@ namespace urcam::solvers {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kPi = 3.14159265358979323846;
 /// GJK/EPA tolerance handed to FCL (m). FCL's default 1e-6 leaves errors of that order in
 /// primitive distances; 1e-10 makes them round-off sized at a few more iterations.
 constexpr double kGjkTolerance = 1e-10;
+/// Subtrees whose bound is within this of the best distance found are not opened (m): the answer
+/// is then the minimum over the triangles to this much, well below GJK's own error.
+constexpr double kTieSlack = 1e-12;
 /// libccd and FCL's own GJK measured the same in bench_collision; libccd is FCL's default.
 constexpr fcl::GJKSolverType kGjkSolver = fcl::GST_LIBCCD;
 /// Contacts collected when a mesh pair overlaps, to take the deepest.
@@ -51,6 +55,12 @@ double aabb_gap(const Vector3& ca, const Vector3& ha, const Vector3& cb, const V
 /// direction from K's centre to the node's centre. A node (or triangle) whose bound is not below
 /// the best distance so far cannot improve it and is skipped: the result is the exact minimum
 /// over the triangles, computed by the same GJK as FCL's own traversal.
+///
+/// Flat ends skip GJK where the answer is known: if a triangle lies beyond the plane of a flat
+/// end of K (outward normal n, K's support plane in n) at plane distance m, its nearest vertex v
+/// along n has v − m·n inside the end's disk, so inside K, and |x − k| ≥ n·(x − k) ≥ m for every
+/// pair: the distance is m, attained at v. This is the common case of a tool's end facing a
+/// part, where GJK ran on a dozen near-equidistant triangles per query.
 class ShapeMeshDistance {
  public:
   enum class Outcome {
@@ -69,10 +79,21 @@ class ShapeMeshDistance {
   };
 
   /// `X_MK`: pose of K in M. `hint`: a triangle to try first (the last query's closest), or −1.
+  /// `piece`: K's piece (its flat ends, and whether K is a frustum).
   template <typename BV, typename Shape, typename Solver>
   Result run(const fcl::BVHModel<BV>& mesh, const Shape& shape, const fcl::Transform3d& X_MK,
-             double cutoff, int hint, const Solver& solver) {
+             double cutoff, int hint, const Solver& solver, const CollisionPiece& piece) {
     shape_ = &shape;
+    frustum_sides_ = piece.frustum_sides;
+    num_ends_ = 0;
+    for (int e = 0; e < piece.num_ends; ++e) {
+      const FlatEnd& end = piece.ends[static_cast<std::size_t>(e)];
+      EndInM& m = ends_[static_cast<std::size_t>(num_ends_++)];
+      m.normal = X_MK.linear() * end.normal;
+      m.centre = X_MK * end.centre;
+      m.offset = m.normal.dot(m.centre);
+      m.radius2 = end.radius * end.radius;
+    }
     X_MK_ = X_MK;
     c_K_ = X_MK * (0.5 * (shape.aabb_local.min_ + shape.aabb_local.max_));
     n_dirs_ = 0;
@@ -82,6 +103,10 @@ class ShapeMeshDistance {
     Result best;
     best.distance = cutoff;
     best.outcome = Outcome::kBounded;
+    // What is opened: bounds below the best distance, less kTieSlack once a triangle was measured
+    // (exact ties, a flat end over a flat face, would otherwise open every tied node on
+    // round-off), or below the cutoff.
+    double open_below = cutoff;
     // kBounded: the smallest bound of what was pruned (≥ cutoff), a lower bound on the distance.
     double pruned = kInf;
     auto prune = [&](double bound) { pruned = std::min(pruned, bound); };
@@ -93,6 +118,7 @@ class ShapeMeshDistance {
       Vector3 p_K;
       Vector3 p_M;
       const bool separated =
+          end_distance(v[f[0]], v[f[1]], v[f[2]], d, p_K, p_M) ||
           solver.shapeTriangleDistance(shape, X_MK, v[f[0]], v[f[1]], v[f[2]], &d, &p_K, &p_M);
       ++leaf_tests_;
       if (!separated || !(d > 0.0)) {
@@ -103,6 +129,7 @@ class ShapeMeshDistance {
       if (d < best.distance) {
         best.outcome = Outcome::kExact;
         best.distance = d;
+        open_below = d - kTieSlack;
         best.p_K = p_K;
         best.p_M = p_M;
         best.triangle = tri;
@@ -113,8 +140,8 @@ class ShapeMeshDistance {
       return true;
     };
     if (hint >= 0 && hint < mesh.num_tris) {
-      const double bh = triangle_bound(v, t[hint], best.distance);
-      if (bh < best.distance) {
+      const double bh = triangle_bound(v, t[hint], open_below);
+      if (bh < open_below) {
         if (!leaf(hint)) return best;
       } else {
         prune(bh);
@@ -122,8 +149,8 @@ class ShapeMeshDistance {
     }
     stack_.clear();
     const fcl::BVNode<BV>& root = mesh.getBV(0);
-    const double lb_root = node_bound(root.bv, best.distance);
-    if (lb_root < best.distance) {
+    const double lb_root = node_bound(root.bv, open_below);
+    if (lb_root < open_below) {
       stack_.push_back({0, lb_root});
     } else {
       prune(lb_root);
@@ -131,7 +158,7 @@ class ShapeMeshDistance {
     while (!stack_.empty()) {
       const Entry e = stack_.back();
       stack_.pop_back();
-      if (e.bound >= best.distance) {
+      if (e.bound >= open_below) {
         prune(e.bound);
         continue;
       }
@@ -139,8 +166,8 @@ class ShapeMeshDistance {
       if (node.isLeaf()) {
         const int tri = node.primitiveId();
         if (tri == hint) continue;
-        const double bt = triangle_bound(v, t[tri], best.distance);
-        if (bt >= best.distance) {
+        const double bt = triangle_bound(v, t[tri], open_below);
+        if (bt >= open_below) {
           prune(bt);
           continue;
         }
@@ -149,17 +176,17 @@ class ShapeMeshDistance {
       }
       const int c0 = node.leftChild();
       const int c1 = node.rightChild();
-      const double b0 = node_bound(mesh.getBV(c0).bv, best.distance);
-      const double b1 = node_bound(mesh.getBV(c1).bv, best.distance);
-      if (b0 >= best.distance) prune(b0);
-      if (b1 >= best.distance) prune(b1);
+      const double b0 = node_bound(mesh.getBV(c0).bv, open_below);
+      const double b1 = node_bound(mesh.getBV(c1).bv, open_below);
+      if (b0 >= open_below) prune(b0);
+      if (b1 >= open_below) prune(b1);
       // The nearer child is popped first, so the best distance drops early.
       if (b0 <= b1) {
-        if (b1 < best.distance) stack_.push_back({c1, b1});
-        if (b0 < best.distance) stack_.push_back({c0, b0});
+        if (b1 < open_below) stack_.push_back({c1, b1});
+        if (b0 < open_below) stack_.push_back({c0, b0});
       } else {
-        if (b0 < best.distance) stack_.push_back({c0, b0});
-        if (b1 < best.distance) stack_.push_back({c1, b1});
+        if (b0 < open_below) stack_.push_back({c0, b0});
+        if (b1 < open_below) stack_.push_back({c1, b1});
       }
     }
     if (best.outcome == Outcome::kBounded) best.distance = std::max(cutoff, pruned);
@@ -175,9 +202,63 @@ class ShapeMeshDistance {
     double bound;
   };
 
+  struct EndInM {
+    Vector3 normal;
+    Vector3 centre;
+    double offset;
+    double radius2;
+  };
+
+  /// max over K of n_K·k for the frustum of make_frustum (n_K in K): the vertex of either ring
+  /// nearest in angle to n_K's, found in O(1) where FCL scans every vertex (a third of the
+  /// torch's distance query did).
+  double frustum_support(const Vector3& n_K) const {
+    const auto& c = static_cast<const fcl::Convexd&>(*shape_);
+    const std::vector<Vector3>& v = c.getVertices();
+    const int n = frustum_sides_;
+    const double turns = std::atan2(n_K.y(), n_K.x()) * (n / (2.0 * kPi));
+    int k = static_cast<int>(std::lround(turns)) % n;
+    if (k < 0) k += n;
+    return std::max(n_K.dot(v[static_cast<std::size_t>(k)]),
+                    n_K.dot(v[static_cast<std::size_t>(n + k)]));
+  }
+
+  /// The distance of triangle abc when a flat end certifies it (see the class comment): true
+  /// with d > 0 and the witness points, else false (GJK decides).
+  bool end_distance(const Vector3& a, const Vector3& b, const Vector3& c, double& d, Vector3& p_K,
+                    Vector3& p_M) const {
+    for (int e = 0; e < num_ends_; ++e) {
+      const EndInM& m = ends_[static_cast<std::size_t>(e)];
+      const double da = m.normal.dot(a);
+      const double db = m.normal.dot(b);
+      const double dc = m.normal.dot(c);
+      // The first of tied vertices: the same witness on every run.
+      const Vector3* x = &a;
+      double lo = da;
+      if (db < lo) {
+        x = &b;
+        lo = db;
+      }
+      if (dc < lo) {
+        x = &c;
+        lo = dc;
+      }
+      const double gap = lo - m.offset;
+      if (!(gap > 0.0)) continue;
+      const Vector3 foot = *x - gap * m.normal;
+      if ((foot - m.centre).squaredNorm() > m.radius2) continue;
+      d = gap;
+      p_K = foot;
+      p_M = *x;
+      return true;
+    }
+    return false;
+  }
+
   /// max over K of n·k (n unit, in M).
   double support(const Vector3& n) const {
     const Vector3 n_K = X_MK_.linear().transpose() * n;
+    if (frustum_sides_ > 0) return n.dot(X_MK_.translation()) + frustum_support(n_K);
     const Vector3 k = fcl::detail::getSupport<double>(shape_, n_K);
     return n.dot(X_MK_.translation()) + n_K.dot(k);
   }
@@ -253,6 +334,9 @@ class ShapeMeshDistance {
   std::array<double, kFixed + 1> h_{};
   int n_dirs_ = 0;
   std::vector<Entry> stack_;
+  std::array<EndInM, 2> ends_{};
+  int num_ends_ = 0;
+  int frustum_sides_ = 0;
   long leaf_tests_ = 0;
 };
 
@@ -285,11 +369,11 @@ bool visit_primitive(const fcl::CollisionGeometryd& K, F&& f) {
 }
 
 template <typename BV>
-bool run_fast(ShapeMeshDistance& smd, const fcl::BVHModel<BV>& mesh, const fcl::ShapeBased& K,
+bool run_fast(ShapeMeshDistance& smd, const fcl::BVHModel<BV>& mesh, const CollisionPiece& K,
               const fcl::Transform3d& X_MK, double cutoff, int hint, const FastSolver& solver,
               ShapeMeshDistance::Result& out) {
   return visit_primitive(
-      K, [&](const auto& k) { out = smd.run(mesh, k, X_MK, cutoff, hint, solver); });
+      *K.geometry, [&](const auto& k) { out = smd.run(mesh, k, X_MK, cutoff, hint, solver, K); });
 }
 
 /// The fast path for a triangle mesh M against a primitive K (both posed in Base); false when
@@ -297,7 +381,7 @@ bool run_fast(ShapeMeshDistance& smd, const fcl::BVHModel<BV>& mesh, const fcl::
 bool shape_mesh_distance(ShapeMeshDistance& smd, const CollisionPiece& M, const Isometry3& X_BM,
                          const CollisionPiece& K, const Isometry3& X_BK, double cutoff, int hint,
                          const FastSolver& solver, ShapeMeshDistance::Result& out) {
-  const auto& k = static_cast<const fcl::ShapeBased&>(*K.geometry);
+  const auto& k = K;
   const fcl::Transform3d X_MK = X_BM.inverse(Eigen::Isometry) * X_BK;
   switch (M.geometry->getNodeType()) {
     case fcl::BV_OBBRSS:
@@ -315,29 +399,95 @@ bool shape_mesh_distance(ShapeMeshDistance& smd, const CollisionPiece& M, const 
 }
 
 /// A lower bound on the distance of pieces P (a link mesh with its bounding hull) and Q (one
-/// too, or a primitive) from one GJK on the hulls, which contain the meshes; false when there is
-/// no hull pair or the hulls touch (no information).
-bool hull_lower_bound(const CollisionPiece& P, const Isometry3& X_P, const CollisionPiece& Q,
-                      const Isometry3& X_Q, const FastSolver& solver, double& d) {
+/// too, or a primitive) from one GJK on the hulls, which contain the meshes, with its witness
+/// points (in Base; Q's is a point of Q itself when Q is a primitive); false when there is no
+/// hull pair or the hulls touch (no information).
+bool hull_distance(const CollisionPiece& P, const Isometry3& X_P, const CollisionPiece& Q,
+                   const Isometry3& X_Q, const FastSolver& solver, double& d, Vector3& p_P,
+                   Vector3& p_Q) {
   if (!P.bound) return false;
   const fcl::Convexd& hp = *P.bound;
   bool separated = false;
   d = 0.0;
   if (Q.is_bvh) {
     if (!Q.bound) return false;
-    separated = solver.shapeDistance(hp, X_P, *Q.bound, X_Q, &d);
+    separated = solver.shapeDistance(hp, X_P, *Q.bound, X_Q, &d, &p_P, &p_Q);
   } else if (!visit_primitive(*Q.geometry, [&](const auto& k) {
-               separated = solver.shapeDistance(hp, X_P, k, X_Q, &d);
+               separated = solver.shapeDistance(hp, X_P, k, X_Q, &d, &p_P, &p_Q);
              })) {
     return false;
   }
   return separated && d > 0.0 && std::isfinite(d);
 }
 
+/// How far from a mesh a point may be and still count as on it (m): round-off.
+constexpr double kOnMesh = 1e-12;
+
+/// Whether the oriented box (centre c, axes R, half extents e) is within kOnMesh of p.
+bool box_near(const Vector3& c, const Matrix3& R, const Vector3& e, const Vector3& p) {
+  const Vector3 out = ((R.transpose() * (p - c)).cwiseAbs() - e).cwiseMax(0.0);
+  return out.squaredNorm() <= kOnMesh * kOnMesh;
+}
+bool node_near(const fcl::OBBRSSd& bv, const Vector3& p) {
+  return box_near(bv.obb.To, bv.obb.axis, bv.obb.extent, p);
+}
+bool node_near(const fcl::kIOSd& bv, const Vector3& p) {
+  return box_near(bv.obb.To, bv.obb.axis, bv.obb.extent, p);
+}
+bool node_near(const fcl::RSSd& bv, const Vector3& p) {
+  return box_near(bv.center(), bv.axis, Vector3(0.5 * bv.l[0] + bv.r, 0.5 * bv.l[1] + bv.r, bv.r),
+                  p);
+}
+
+/// The first triangle (in traversal order: deterministic) of mesh M within kOnMesh of p_M (in
+/// M), by descending only the nodes whose volume is that near; −1 when there is none.
+template <typename BV>
+int triangle_at(const fcl::BVHModel<BV>& M, const Vector3& p_M, std::vector<int>& stack) {
+  stack.clear();
+  stack.push_back(0);
+  while (!stack.empty()) {
+    const int b = stack.back();
+    stack.pop_back();
+    const fcl::BVNode<BV>& node = M.getBV(b);
+    if (!node_near(node.bv, p_M)) continue;
+    if (node.isLeaf()) {
+      const int tri = node.primitiveId();
+      const fcl::Triangle& t = M.tri_indices[tri];
+      Vector3 a;
+      Vector3 c;
+      // FCL's triangle–triangle distance, the second triangle being the point.
+      const double d = fcl::detail::TriangleDistance<double>::triDistance(
+          M.vertices[t[0]], M.vertices[t[1]], M.vertices[t[2]], p_M, p_M, p_M, a, c);
+      if (d <= kOnMesh) return tri;
+      continue;
+    }
+    stack.push_back(node.rightChild());
+    stack.push_back(node.leftChild());
+  }
+  return -1;
+}
+
+/// triangle_at for piece M posed at X_BM, p in Base; −1 also for a piece that is not a mesh.
+int triangle_at(const CollisionPiece& M, const Isometry3& X_BM, const Vector3& p_B,
+                std::vector<int>& stack) {
+  const Vector3 p_M = X_BM.inverse(Eigen::Isometry) * p_B;
+  switch (M.geometry->getNodeType()) {
+    case fcl::BV_OBBRSS:
+      return triangle_at(static_cast<const fcl::BVHModel<fcl::OBBRSSd>&>(*M.geometry), p_M, stack);
+    case fcl::BV_RSS:
+      return triangle_at(static_cast<const fcl::BVHModel<fcl::RSSd>&>(*M.geometry), p_M, stack);
+    case fcl::BV_kIOS:
+      return triangle_at(static_cast<const fcl::BVHModel<fcl::kIOSd>&>(*M.geometry), p_M, stack);
+    default:
+      return -1;
+  }
+}
+
 /// Per-query scratch of piece_distance.
 struct FastPath {
   ShapeMeshDistance smd;
   FastSolver solver;
+  std::vector<int> stack;  // triangle_at's
   bool enabled = true;
   FastPath() {
     solver.distance_tolerance = kGjkTolerance;
@@ -419,11 +569,33 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
   // one GJK (the UR housings 10-15 mm apart: a mesh–mesh traversal takes 50-200 us to prove as
   // much), and the bound it leaves is that distance, not just the cutoff.
   double hull_d = 0.0;
-  if (fast != nullptr && prune_at < kInf && P.is_bvh &&
-      hull_lower_bound(P, X_P, Q, X_Q, fast->solver, hull_d) && hull_d >= prune_at) {
-    bounded = true;
-    r.distance = hull_d;
-    return r;
+  Vector3 hull_p = Vector3::Zero();
+  Vector3 hull_q = Vector3::Zero();
+  if (fast != nullptr && P.is_bvh &&
+      hull_distance(P, X_P, Q, X_Q, fast->solver, hull_d, hull_p, hull_q)) {
+    if (hull_d >= prune_at) {
+      bounded = true;
+      r.distance = hull_d;
+      return r;
+    }
+    // The hulls' distance is a lower bound on the meshes'; when the witness points are points
+    // of the meshes too it is attained: the answer, to GJK's convergence. Around 90 % of the
+    // UR5's near link pairs are such (convex housings), where FCL's traversal took 70-200 us.
+    const int ta = triangle_at(P, X_P, hull_p, fast->stack);
+    const int tb = Q.is_bvh && ta >= 0 ? triangle_at(Q, X_Q, hull_q, fast->stack) : -1;
+    if (ta >= 0 && (tb >= 0 || !Q.is_bvh)) {
+      if (hint != nullptr) {
+        hint->a = ta;
+        if (Q.is_bvh) hint->b = tb;
+      }
+      const Vector3 v = hull_q - hull_p;
+      const Vector3 n = v.norm() > 0.0 ? Vector3(v.normalized()) : Vector3(Vector3::Zero());
+      r.distance = hull_d;
+      r.p_a = swap ? hull_q : hull_p;
+      r.p_b = swap ? hull_p : hull_q;
+      r.n_ab = swap ? Vector3(-n) : n;
+      return r;
+    }
   }
   ShapeMeshDistance::Result f;
   if (fast != nullptr && fast->enabled && P.is_bvh && !Q.is_bvh &&

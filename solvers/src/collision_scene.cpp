@@ -173,6 +173,16 @@ struct BuiltShape {
   double radius = 0.0;                     // bounding radius about the body frame origin
   std::size_t triangles = 0;
   std::shared_ptr<fcl::Convexd> bound;  // convex hull around a mesh kept as a BVH
+  std::array<FlatEnd, 2> ends{};        // flat ends facing ±z, in the geometry's frame
+  int num_ends = 0;
+  int frustum_sides = 0;
+  void add_end(double z, double sign, double disk_radius) {
+    FlatEnd& e = ends[static_cast<std::size_t>(num_ends++)];
+    e.normal = Vector3(0.0, 0.0, sign);
+    e.centre = Vector3(0.0, 0.0, z);
+    e.offset = sign * z;
+    e.radius = disk_radius;
+  }
 };
 
 /// `hull`: a mesh becomes its convex hull (robot links with LinkGeometry::kHull); a mesh without
@@ -198,12 +208,16 @@ BuiltShape build_shape(const ShapeSpec& s, const std::string& body, BvhKind bvh,
       require_positive(s.size.z(), "a box size z", s, body);
       b.geometry = std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
       b.radius = t + 0.5 * s.size.norm();
+      b.add_end(-0.5 * s.size.z(), -1.0, 0.5 * std::min(s.size.x(), s.size.y()));
+      b.add_end(0.5 * s.size.z(), 1.0, 0.5 * std::min(s.size.x(), s.size.y()));
       break;
     case ShapeSpec::Kind::kCylinder:
       require_positive(s.radius, "a radius", s, body);
       require_positive(s.length, "a length", s, body);
       b.geometry = std::make_shared<fcl::Cylinderd>(s.radius, s.length);
       b.radius = t + std::hypot(s.radius, 0.5 * s.length);
+      b.add_end(-0.5 * s.length, -1.0, s.radius);
+      b.add_end(0.5 * s.length, 1.0, s.radius);
       break;
     case ShapeSpec::Kind::kCapsule:
       require_positive(s.radius, "a radius", s, body);
@@ -224,16 +238,26 @@ BuiltShape build_shape(const ShapeSpec& s, const std::string& body, BvhKind bvh,
                                   ": expected cone radii >= 0, not both 0, got " +
                                   std::to_string(r0) + " and " + std::to_string(r1));
       }
+      // The ends in the geometry's own frame (the flipped cone's base is at its −z too).
+      const double h = 0.5 * s.length;
       if (r0 == r1) {
         b.geometry = std::make_shared<fcl::Cylinderd>(r0, s.length);
+        b.add_end(-h, -1.0, r0);
+        b.add_end(h, 1.0, r0);
       } else if (r1 == 0.0) {
         // fcl::Cone: base (radius) at z = −lz/2, apex at +lz/2.
         b.geometry = std::make_shared<fcl::Coned>(r0, s.length);
+        b.add_end(-h, -1.0, r0);
       } else if (r0 == 0.0) {
         b.geometry = std::make_shared<fcl::Coned>(r1, s.length);
         b.X_FS = s.X_FS * Eigen::AngleAxisd(kPi, Vector3::UnitX());
+        b.add_end(-h, -1.0, r1);
       } else {
+        // The polygon's vertices are on circles 1/cos(pi/sides) larger: it contains the disks.
         b.geometry = make_frustum(r0, r1, s.length);
+        b.frustum_sides = kFrustumSides;
+        b.add_end(-h, -1.0, r0);
+        b.add_end(h, 1.0, r1);
       }
       b.radius = t + std::hypot(std::max(r0, r1) / std::cos(kPi / kFrustumSides), 0.5 * s.length);
       break;
@@ -431,6 +455,9 @@ std::shared_ptr<const CollisionScene> CollisionScene::build(const RobotModel& ro
       const fcl::AABBd& box = b.geometry->aabb_local;
       p.aabb_center = 0.5 * (box.min_ + box.max_);
       p.aabb_half = 0.5 * (box.max_ - box.min_);
+      p.ends = b.ends;
+      p.num_ends = b.num_ends;
+      p.frustum_sides = b.frustum_sides;
       body.pieces.push_back(static_cast<int>(impl->pieces.size()));
       impl->pieces.push_back(std::move(p));
       body.info.radius = std::max(body.info.radius, b.radius);
