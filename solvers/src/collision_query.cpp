@@ -117,9 +117,20 @@ class ShapeMeshDistance {
       double d = 0.0;
       Vector3 p_K;
       Vector3 p_M;
-      const bool separated =
-          end_distance(v[f[0]], v[f[1]], v[f[2]], d, p_K, p_M) ||
-          solver.shapeTriangleDistance(shape, X_MK, v[f[0]], v[f[1]], v[f[2]], &d, &p_K, &p_M);
+      bool separated = end_distance(v[f[0]], v[f[1]], v[f[2]], d, p_K, p_M);
+      if (!separated) {
+        double face_bound = -kInf;
+        separated = face_distance(v[f[0]], v[f[1]], v[f[2]], d, p_K, p_M, face_bound);
+        if (!separated && face_bound >= open_below) {
+          // The triangle's plane is already too far: it cannot improve the best.
+          prune(face_bound);
+          return true;
+        }
+      }
+      if (!separated) {
+        separated =
+            solver.shapeTriangleDistance(shape, X_MK, v[f[0]], v[f[1]], v[f[2]], &d, &p_K, &p_M);
+      }
       ++leaf_tests_;
       if (!separated || !(d > 0.0)) {
         best.outcome = std::isfinite(d) ? Outcome::kOverlap : Outcome::kError;
@@ -215,12 +226,51 @@ class ShapeMeshDistance {
   double frustum_support(const Vector3& n_K) const {
     const auto& c = static_cast<const fcl::Convexd&>(*shape_);
     const std::vector<Vector3>& v = c.getVertices();
+    const int k = frustum_vertex(n_K);
+    return std::max(n_K.dot(v[static_cast<std::size_t>(k)]),
+                    n_K.dot(v[static_cast<std::size_t>(frustum_sides_ + k)]));
+  }
+
+  /// The frustum's vertex index (in a ring) nearest in angle to n_K.
+  int frustum_vertex(const Vector3& n_K) const {
     const int n = frustum_sides_;
     const double turns = std::atan2(n_K.y(), n_K.x()) * (n / (2.0 * kPi));
     int k = static_cast<int>(std::lround(turns)) % n;
     if (k < 0) k += n;
-    return std::max(n_K.dot(v[static_cast<std::size_t>(k)]),
-                    n_K.dot(v[static_cast<std::size_t>(n + k)]));
+    return k;
+  }
+
+  /// The distance of triangle abc when its plane certifies it: with n its unit normal towards
+  /// K and k the point of K farthest along −n, every pair has |x − k'| ≥ n·(k' − x) ≥
+  /// n·(k − a) = g; if g > 0 and k − g·n lies in the triangle the pair attains it (K's nearest
+  /// point faces the triangle's interior: a tool's rim over a part's face). Else false, with
+  /// `bound` = g, still a lower bound (−inf for a degenerate triangle).
+  bool face_distance(const Vector3& a, const Vector3& b, const Vector3& c, double& d, Vector3& p_K,
+                     Vector3& p_M, double& bound) const {
+    Vector3 n = (b - a).cross(c - a);
+    const double len = n.norm();
+    if (!(len > 0.0)) return false;
+    n /= len;
+    if (n.dot(c_K_ - a) < 0.0) n = -n;
+    const Vector3 n_K = X_MK_.linear().transpose() * (-n);
+    const Vector3 k = X_MK_ * support_point(n_K);
+    const double gap = n.dot(k - a);
+    bound = gap;
+    if (!(gap > 0.0)) return false;
+    const Vector3 foot = k - gap * n;
+    // Inside the triangle: on the inner side of each edge (n orients the edges).
+    if (n.dot((b - a).cross(foot - a)) < 0.0 || n.dot((c - b).cross(foot - b)) < 0.0 ||
+        n.dot((a - c).cross(foot - c)) < 0.0) {
+      // abc may wind either way round n: test the opposite orientation too.
+      if (n.dot((b - a).cross(foot - a)) > 0.0 || n.dot((c - b).cross(foot - b)) > 0.0 ||
+          n.dot((a - c).cross(foot - c)) > 0.0) {
+        return false;
+      }
+    }
+    d = gap;
+    p_K = k;
+    p_M = foot;
+    return true;
   }
 
   /// The distance of triangle abc when a flat end certifies it (see the class comment): true
@@ -253,6 +303,19 @@ class ShapeMeshDistance {
       return true;
     }
     return false;
+  }
+
+  /// A point of K farthest along n_K (both in K).
+  Vector3 support_point(const Vector3& n_K) const {
+    if (frustum_sides_ > 0) {
+      const auto& cv = static_cast<const fcl::Convexd&>(*shape_);
+      const std::vector<Vector3>& v = cv.getVertices();
+      const int k = frustum_vertex(n_K);
+      const Vector3& v0 = v[static_cast<std::size_t>(k)];
+      const Vector3& v1 = v[static_cast<std::size_t>(frustum_sides_ + k)];
+      return n_K.dot(v0) >= n_K.dot(v1) ? v0 : v1;
+    }
+    return fcl::detail::getSupport<double>(shape_, n_K);
   }
 
   /// max over K of n·k (n unit, in M).
