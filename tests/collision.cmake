@@ -1,7 +1,9 @@
 # Collision model (urcam/solvers/collision.hpp): analytic distances, gradients against finite
 # differences, the UR5 meshes, self-collision, tip allowance, the segment (tunnelling) check.
+# FCL itself is the oracle of the mesh–primitive fast path (its own traversal and GJK).
+find_package(fcl REQUIRED)
 urcam_add_gtest(collision_test SOURCES collision_test.cpp
-  LIBS urcam::solvers urcam::robots urcam::core)
+  LIBS urcam::solvers urcam::robots urcam::core fcl)
 
 find_package(nlohmann_json 3 REQUIRED)
 # `urcam collide` run as a child process: reports, exit codes, bad input, determinism.

@@ -1,6 +1,7 @@
 // The collision model against independent truth: closed-form distances of primitives to planes,
 // mesh vertices for the UR5 links, central finite differences for every gradient, and dense
 // sampling for the segment check.
+#include <fcl/fcl.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -776,6 +777,114 @@ TEST(Collision, FlatToolEndsOverAMeshedSheetAreExactIncludingTies) {
   EXPECT_EQ(cases, 60);
 }
 
+TEST(Collision, ToolAgainstCurvedAndBoxMeshesMatchesFclsOwnTraversal) {
+  // The mesh–primitive distance takes shortcuts (flat ends, a triangle's plane, a cylinder's
+  // distance to a triangle's edges by its convexity along each edge) before GJK. Oracle: FCL's
+  // own mesh–shape traversal with libccd's GJK on every candidate triangle. Parts: a wavy sheet
+  // (3 200 triangles, curvature both ways) and a box (its edges and corners are the closest
+  // features); tools: the cylinder, the torch frustum and a box; 100 random poses each (fixed
+  // seed) with the tool 0.5-40 mm from the part.
+  std::vector<Vector3> v;
+  std::vector<Triangle> t;
+  const int n = 40;
+  for (int i = 0; i <= n; ++i) {
+    for (int j = 0; j <= n; ++j) {
+      const double x = 0.3 * (i / double(n) - 0.5);
+      const double y = 0.3 * (j / double(n) - 0.5);
+      v.emplace_back(x, y, 0.01 * std::sin(25.0 * x) * std::cos(18.0 * y));
+    }
+  }
+  auto id = [n](int i, int j) { return static_cast<std::uint32_t>(i * (n + 1) + j); };
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      t.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+      t.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+    }
+  }
+  const std::vector<std::shared_ptr<const TriangleMesh>> parts = {
+      std::make_shared<const TriangleMesh>(build_triangle_mesh(v, t).mesh),
+      box_mesh(Vector3(0.1, 0.08, 0.06))};
+  const std::vector<ShapeSpec> tools = {tool_cylinder(0.015, 0.12), tool_cone(0.02, 0.006, 0.16),
+                                        tool_box(Vector3(0.03, 0.02, 0.08))};
+  const JointVector q = (JointVector() << 0.2, -1.3, 1.5, -1.7, -1.5708, 0.4).finished();
+  const Isometry3 X_BT = ur5().forward(q);
+  std::mt19937_64 rng(20261225);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int compared = 0;
+  for (std::size_t p = 0; p < parts.size(); ++p) {
+    const TriangleMesh& mesh = *parts[p];
+    auto model = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+    std::vector<fcl::Triangle> ft;
+    for (const Triangle& f : mesh.triangles()) ft.emplace_back(f[0], f[1], f[2]);
+    model->beginModel();
+    model->addSubModel(mesh.vertices(), ft);
+    model->endModel();
+    for (const ShapeSpec& tool : tools) {
+      CollisionSceneSpec spec;
+      spec.tool.shapes = {tool};
+      spec.part = parts[p];
+      // The tool as FCL sees it, rebuilt from its spec (a frustum: the documented 32-gon).
+      std::shared_ptr<fcl::CollisionGeometryd> shape;
+      if (tool.kind == ShapeSpec::Kind::kCylinder) {
+        shape = std::make_shared<fcl::Cylinderd>(tool.radius, tool.length);
+      } else if (tool.kind == ShapeSpec::Kind::kBox) {
+        shape = std::make_shared<fcl::Boxd>(tool.size.x(), tool.size.y(), tool.size.z());
+      } else {
+        auto verts = std::make_shared<std::vector<Vector3>>();
+        const double grow = 1.0 / std::cos(kPi / 32);
+        for (int ring = 0; ring < 2; ++ring) {
+          const double r = (ring == 0 ? tool.radius : tool.radius_top) * grow;
+          for (int m = 0; m < 32; ++m) {
+            const double a = 2.0 * kPi * m / 32;
+            verts->emplace_back(r * std::cos(a), r * std::sin(a), (ring - 0.5) * tool.length);
+          }
+        }
+        auto faces = std::make_shared<std::vector<int>>();
+        faces->push_back(32);
+        for (int m = 31; m >= 0; --m) faces->push_back(m);
+        faces->push_back(32);
+        for (int m = 0; m < 32; ++m) faces->push_back(32 + m);
+        for (int m = 0; m < 32; ++m)
+          faces->insert(faces->end(), {4, m, (m + 1) % 32, 32 + (m + 1) % 32, 32 + m});
+        shape = std::make_shared<fcl::Convexd>(verts, 34, faces);
+      }
+      for (int k = 0; k < 100; ++k) {
+        // The part at a random attitude, slid along a random direction from the tool's end
+        // until FCL measures the wanted gap (0.5-40 mm); then the scene at that pose.
+        const Matrix3 R = rotation_from_vector(Vector3(u(rng), u(rng), u(rng)) * 2.0);
+        const Vector3 dir = Vector3(u(rng), u(rng), u(rng)).normalized();
+        Isometry3 X_BP = Isometry3::Identity();
+        X_BP.linear() = X_BT.linear() * R;
+        const Vector3 end = X_BT * Vector3(0, 0, tool.length > 0 ? tool.length : tool.size.z());
+        const double want = 0.0005 + 0.0395 * (0.5 + 0.5 * u(rng));
+        fcl::DistanceRequestd request(true, true, 0.0, 0.0, 1e-10, fcl::GST_LIBCCD);
+        double offset = 0.2;
+        fcl::DistanceResultd result;
+        for (int it = 0; it < 4; ++it) {
+          X_BP.translation() = end + offset * dir;
+          result.clear();
+          fcl::distance(model.get(), X_BP, shape.get(), X_BT * tool.X_FS, request, result);
+          offset += want - result.min_distance;
+        }
+        X_BP.translation() = end + offset * dir;
+        result.clear();
+        fcl::distance(model.get(), X_BP, shape.get(), X_BT * tool.X_FS, request, result);
+        if (!(result.min_distance > 1e-4)) continue;  // touching: not this test's subject
+        spec.X_BP = X_BP;
+        CollisionQuery query(CollisionScene::build(bare_ur5(), spec));
+        const solvers::PairDistance pd = query.pair_distance(q, 0);
+        ASSERT_TRUE(pd.ok && pd.exact) << pd.message;
+        EXPECT_NEAR(pd.witness.distance, result.min_distance, 1e-8)
+            << "part " << p << " tool " << static_cast<int>(tool.kind) << " k " << k;
+        // The witnesses are points of the two bodies the distance apart.
+        EXPECT_NEAR((pd.witness.p_B_a - pd.witness.p_B_b).norm(), pd.witness.distance, 1e-9);
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(compared, 500);
+}
+
 // --- Segments: no tunnelling -----------------------------------------------------------------
 
 struct PlateCase {
@@ -899,7 +1008,11 @@ TEST(Collision, SolverHookReusesBoundsOnlyWhereTheyProveTheFreshAnswer) {
         EXPECT_EQ(a[i].body_a, b[i].body_a);
         EXPECT_EQ(a[i].body_b, b[i].body_b);
         EXPECT_NEAR(a[i].distance, b[i].distance, 1e-12);
-        EXPECT_LT((a[i].gradient_q - b[i].gradient_q).cwiseAbs().maxCoeff(), 1e-9);
+        // Gradients to 1e-7: where two triangles tie (a part's edge), the order the cache
+        // gives decides which one's witness is kept, and GJK's witness points (when GJK measured
+        // one of them) are accurate to ~1e-8 m along the tie, not to round-off.
+        EXPECT_LT((a[i].gradient_q - b[i].gradient_q).cwiseAbs().maxCoeff(), 1e-7)
+            << a[i].body_a << " vs " << a[i].body_b << " pass " << pass << " k " << k;
       }
       reported += static_cast<int>(a.size());
       ++calls;

@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "collision_internal.hpp"
@@ -120,11 +121,28 @@ class ShapeMeshDistance {
       bool separated = end_distance(v[f[0]], v[f[1]], v[f[2]], d, p_K, p_M);
       if (!separated) {
         double face_bound = -kInf;
-        separated = face_distance(v[f[0]], v[f[1]], v[f[2]], d, p_K, p_M, face_bound);
+        Vector3 n_K = Vector3::Zero();
+        separated = face_distance(v[f[0]], v[f[1]], v[f[2]], d, p_K, p_M, face_bound, &n_K);
         if (!separated && face_bound >= open_below) {
           // The triangle's plane is already too far: it cannot improve the best.
           prune(face_bound);
           return true;
+        }
+        if constexpr (std::is_same_v<Shape, fcl::Cylinderd>) {
+          // A cylinder with one nearest point to the triangle's plane (its axis neither along
+          // nor across the normal), above the plane, not over the triangle: the nearest point of
+          // the triangle is on its edges (the distance is convex over the plane with its only
+          // minimum outside), so the edges' bound holds.
+          const double axial = std::abs(n_K.z());
+          if (!separated && face_bound > 0.0 && axial > 1e-6 && axial < 1.0 - 1e-6) {
+            const double eb =
+                edges_distance(shape, v[f[0]], v[f[1]], v[f[2]], open_below, d, p_K, p_M);
+            if (eb >= open_below) {
+              prune(eb);
+              return true;
+            }
+            separated = eb > 0.0;  // else an edge end is inside: GJK decides
+          }
         }
       }
       if (!separated) {
@@ -246,13 +264,14 @@ class ShapeMeshDistance {
   /// point faces the triangle's interior: a tool's rim over a part's face). Else false, with
   /// `bound` = g, still a lower bound (−inf for a degenerate triangle).
   bool face_distance(const Vector3& a, const Vector3& b, const Vector3& c, double& d, Vector3& p_K,
-                     Vector3& p_M, double& bound) const {
+                     Vector3& p_M, double& bound, Vector3* n_out = nullptr) const {
     Vector3 n = (b - a).cross(c - a);
     const double len = n.norm();
     if (!(len > 0.0)) return false;
     n /= len;
     if (n.dot(c_K_ - a) < 0.0) n = -n;
     const Vector3 n_K = X_MK_.linear().transpose() * (-n);
+    if (n_out != nullptr) *n_out = n_K;
     const Vector3 k = X_MK_ * support_point(n_K);
     const double gap = n.dot(k - a);
     bound = gap;
@@ -271,6 +290,113 @@ class ShapeMeshDistance {
     p_K = k;
     p_M = foot;
     return true;
+  }
+
+  /// Distance f of p from cylinder C (radius R, half length h; p in C's frame) and its derivative
+  /// along d; false when p is inside. The distance to a convex set is convex and, outside it,
+  /// differentiable with gradient (p − closest)/f.
+  static bool cylinder_distance(const Vector3& p, const Vector3& d, double R, double h, double& f,
+                                double& df) {
+    const double r = std::hypot(p.x(), p.y());
+    Vector3 e(0.0, 0.0, p.z() - std::clamp(p.z(), -h, h));
+    if (r > R) {
+      const double s = (r - R) / r;
+      e.x() = p.x() * s;
+      e.y() = p.y() * s;
+    }
+    f = e.norm();
+    if (!(f > 0.0)) return false;
+    df = e.dot(d) / f;
+    return true;
+  }
+
+  /// The distance of cylinder C from the edges of triangle abc (in M) with its witness points
+  /// (in M), or, when that is at least `enough`, a lower bound ≥ `enough` (then d and the points
+  /// are untouched); −inf when an edge end is inside C. On each edge the distance is convex in
+  /// the edge parameter and differentiable (C is convex, the edge outside it): the tangents at
+  /// the two ends bound it from below, and where they do not prune, the derivative's root is
+  /// bracketed and found by regula falsi (Illinois) to 1e-12 in the parameter.
+  double edges_distance(const fcl::Cylinderd& C, const Vector3& a, const Vector3& b,
+                        const Vector3& c, double enough, double& d, Vector3& p_K,
+                        Vector3& p_M) const {
+    const Matrix3 R_KM = X_MK_.linear().transpose();
+    const Vector3 t = X_MK_.translation();
+    const std::array<Vector3, 3> x = {R_KM * (a - t), R_KM * (b - t), R_KM * (c - t)};
+    const double h = 0.5 * C.lz;
+    const double R = C.radius;
+    double best = kInf;  // exact minimum over the edges measured
+    double lb = kInf;    // least bound over the edges pruned
+    Vector3 best_x = Vector3::Zero();
+    for (int i = 0; i < 3; ++i) {
+      const Vector3& u = x[static_cast<std::size_t>(i)];
+      const Vector3 dir = x[static_cast<std::size_t>((i + 1) % 3)] - u;
+      double s0 = 0.0;
+      double s1 = 1.0;
+      double f0 = 0.0;
+      double d0 = 0.0;
+      double f1 = 0.0;
+      double d1 = 0.0;
+      if (!cylinder_distance(u, dir, R, h, f0, d0) ||
+          !cylinder_distance(u + dir, dir, R, h, f1, d1)) {
+        return -kInf;
+      }
+      double e = 0.0;
+      double s_min = 0.0;
+      if (d0 >= 0.0) {
+        e = f0;
+      } else if (d1 <= 0.0) {
+        e = f1;
+        s_min = 1.0;
+      } else {
+        // Tangent bound first: an edge that cannot beat the best so far is not solved.
+        const double tangents = f0 + d0 * (f1 - d1 - f0) / (d0 - d1);
+        if (tangents >= std::min(best, enough)) {
+          lb = std::min(lb, tangents);
+          continue;
+        }
+        int side = 0;
+        double s = 0.5;
+        for (int it = 0; it < 200; ++it) {
+          s = s0 - d0 * (s1 - s0) / (d1 - d0);
+          // Every fourth step a bisection: the bracket shrinks however the slope behaves.
+          if (!(s > s0 && s < s1) || it % 4 == 3) s = 0.5 * (s0 + s1);
+          double ds = 0.0;
+          if (!cylinder_distance(u + s * dir, dir, R, h, e, ds)) return -kInf;
+          if (ds < 0.0) {
+            s0 = s;
+            d0 = ds;
+            if (side == -1) d1 *= 0.5;  // Illinois: the end that stays loses half its weight
+            side = -1;
+          } else if (ds > 0.0) {
+            s1 = s;
+            d1 = ds;
+            if (side == 1) d0 *= 0.5;
+            side = 1;
+          } else {
+            break;
+          }
+          if (s1 - s0 <= 1e-12) break;
+        }
+        s_min = s;
+      }
+      if (e < best) {
+        best = e;
+        best_x = u + s_min * dir;
+      }
+    }
+    if (!(best < enough)) return std::min(best, lb);
+    // Witnesses: the edge point and its nearest point of C, back in M.
+    Vector3 k = best_x;
+    const double r = std::hypot(k.x(), k.y());
+    if (r > R) {
+      k.x() *= R / r;
+      k.y() *= R / r;
+    }
+    k.z() = std::clamp(k.z(), -h, h);
+    d = best;
+    p_K = X_MK_ * k;
+    p_M = X_MK_ * best_x;
+    return best;
   }
 
   /// The distance of triangle abc when a flat end certifies it (see the class comment): true
@@ -432,30 +558,35 @@ bool visit_primitive(const fcl::CollisionGeometryd& K, F&& f) {
 }
 
 template <typename BV>
-bool run_fast(ShapeMeshDistance& smd, const fcl::BVHModel<BV>& mesh, const CollisionPiece& K,
+bool run_fast(ShapeMeshDistance& smd, const fcl::BVHModel<BV>& mesh,
+              const fcl::CollisionGeometryd& shape, const CollisionPiece& extras,
               const fcl::Transform3d& X_MK, double cutoff, int hint, const FastSolver& solver,
               ShapeMeshDistance::Result& out) {
   return visit_primitive(
-      *K.geometry, [&](const auto& k) { out = smd.run(mesh, k, X_MK, cutoff, hint, solver, K); });
+      shape, [&](const auto& k) { out = smd.run(mesh, k, X_MK, cutoff, hint, solver, extras); });
 }
 
-/// The fast path for a triangle mesh M against a primitive K (both posed in Base); false when
-/// the pair is not one it handles (then FCL's own traversal runs).
+/// The fast path for a triangle mesh M against a primitive K (both posed in Base), or against
+/// `hull` (in K's frame) instead when given; false when the pair is not one it handles (then
+/// FCL's own traversal runs).
 bool shape_mesh_distance(ShapeMeshDistance& smd, const CollisionPiece& M, const Isometry3& X_BM,
                          const CollisionPiece& K, const Isometry3& X_BK, double cutoff, int hint,
-                         const FastSolver& solver, ShapeMeshDistance::Result& out) {
-  const auto& k = K;
+                         const FastSolver& solver, ShapeMeshDistance::Result& out,
+                         const fcl::Convexd* hull = nullptr) {
+  static const CollisionPiece kPlain;  // a hull has no flat ends and is no frustum
+  const fcl::CollisionGeometryd& shape = hull != nullptr ? *hull : *K.geometry;
+  const CollisionPiece& k = hull != nullptr ? kPlain : K;
   const fcl::Transform3d X_MK = X_BM.inverse(Eigen::Isometry) * X_BK;
   switch (M.geometry->getNodeType()) {
     case fcl::BV_OBBRSS:
-      return run_fast(smd, static_cast<const fcl::BVHModel<fcl::OBBRSSd>&>(*M.geometry), k, X_MK,
-                      cutoff, hint, solver, out);
+      return run_fast(smd, static_cast<const fcl::BVHModel<fcl::OBBRSSd>&>(*M.geometry), shape, k,
+                      X_MK, cutoff, hint, solver, out);
     case fcl::BV_RSS:
-      return run_fast(smd, static_cast<const fcl::BVHModel<fcl::RSSd>&>(*M.geometry), k, X_MK,
-                      cutoff, hint, solver, out);
+      return run_fast(smd, static_cast<const fcl::BVHModel<fcl::RSSd>&>(*M.geometry), shape, k,
+                      X_MK, cutoff, hint, solver, out);
     case fcl::BV_kIOS:
-      return run_fast(smd, static_cast<const fcl::BVHModel<fcl::kIOSd>&>(*M.geometry), k, X_MK,
-                      cutoff, hint, solver, out);
+      return run_fast(smd, static_cast<const fcl::BVHModel<fcl::kIOSd>&>(*M.geometry), shape, k,
+                      X_MK, cutoff, hint, solver, out);
     default:
       return false;
   }
@@ -645,7 +776,7 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
     // of the meshes too it is attained: the answer, to GJK's convergence. Around 90 % of the
     // UR5's near link pairs are such (convex housings), where FCL's traversal took 70-200 us.
     const int ta = triangle_at(P, X_P, hull_p, fast->stack);
-    const int tb = Q.is_bvh && ta >= 0 ? triangle_at(Q, X_Q, hull_q, fast->stack) : -1;
+    const int tb = Q.is_bvh ? triangle_at(Q, X_Q, hull_q, fast->stack) : -1;
     if (ta >= 0 && (tb >= 0 || !Q.is_bvh)) {
       if (hint != nullptr) {
         hint->a = ta;
@@ -658,6 +789,45 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
       r.p_b = swap ? hull_p : hull_q;
       r.n_ab = swap ? Vector3(-n) : n;
       return r;
+    }
+    // Two meshes, one witness off its mesh (a concave part of it faces the other): that mesh
+    // exactly against the other's hull, a tighter lower bound, attained when the hull's witness
+    // lies on its mesh. The traversal runs on one mesh with a convex K instead of FCL's on two.
+    if (Q.is_bvh && (ta >= 0) != (tb >= 0) && fast->enabled) {
+      const bool p_on = ta >= 0;
+      const CollisionPiece& M = p_on ? Q : P;  // measured exactly
+      const Isometry3& X_M = p_on ? X_Q : X_P;
+      const CollisionPiece& H = p_on ? P : Q;  // stands in by its hull
+      const Isometry3& X_H = p_on ? X_P : X_Q;
+      ShapeMeshDistance::Result f;
+      if (shape_mesh_distance(fast->smd, M, X_M, H, X_H, prune_at, -1, fast->solver, f,
+                              H.bound.get())) {
+        if (f.outcome == ShapeMeshDistance::Outcome::kBounded) {
+          bounded = true;
+          r.distance = std::max(f.distance, hull_d);
+          return r;
+        }
+        if (f.outcome == ShapeMeshDistance::Outcome::kExact) {
+          const Vector3 p_h = X_M * f.p_K;
+          const Vector3 p_m = X_M * f.p_M;
+          const int th = triangle_at(H, X_H, p_h, fast->stack);
+          if (th >= 0) {
+            const Vector3 p_p = p_on ? p_h : p_m;
+            const Vector3 p_q = p_on ? p_m : p_h;
+            if (hint != nullptr) {
+              hint->a = p_on ? th : f.triangle;
+              hint->b = p_on ? f.triangle : th;
+            }
+            const Vector3 v = p_q - p_p;
+            const Vector3 n = v.norm() > 0.0 ? Vector3(v.normalized()) : Vector3(Vector3::Zero());
+            r.distance = f.distance;
+            r.p_a = swap ? p_q : p_p;
+            r.p_b = swap ? p_p : p_q;
+            r.n_ab = swap ? Vector3(-n) : n;
+            return r;
+          }
+        }
+      }
     }
   }
   ShapeMeshDistance::Result f;
