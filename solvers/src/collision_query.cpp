@@ -86,6 +86,12 @@ class ShapeMeshDistance {
              double cutoff, int hint, const Solver& solver, const CollisionPiece& piece) {
     shape_ = &shape;
     frustum_sides_ = piece.frustum_sides;
+    cylinder_ = false;
+    if constexpr (std::is_same_v<Shape, fcl::Cylinderd>) {
+      cylinder_ = true;
+      cylinder_radius_ = shape.radius;
+      cylinder_half_ = 0.5 * shape.lz;
+    }
     num_ends_ = 0;
     for (int e = 0; e < piece.num_ends; ++e) {
       const FlatEnd& end = piece.ends[static_cast<std::size_t>(e)];
@@ -297,7 +303,7 @@ class ShapeMeshDistance {
   /// differentiable with gradient (p − closest)/f.
   static bool cylinder_distance(const Vector3& p, const Vector3& d, double R, double h, double& f,
                                 double& df) {
-    const double r = std::hypot(p.x(), p.y());
+    const double r = std::sqrt(p.x() * p.x() + p.y() * p.y());
     Vector3 e(0.0, 0.0, p.z() - std::clamp(p.z(), -h, h));
     if (r > R) {
       const double s = (r - R) / r;
@@ -448,6 +454,11 @@ class ShapeMeshDistance {
   double support(const Vector3& n) const {
     const Vector3 n_K = X_MK_.linear().transpose() * n;
     if (frustum_sides_ > 0) return n.dot(X_MK_.translation()) + frustum_support(n_K);
+    if (cylinder_) {  // closed form, inline (FCL's getSupport dispatches on the type per call)
+      return n.dot(X_MK_.translation()) +
+             cylinder_radius_ * std::sqrt(n_K.x() * n_K.x() + n_K.y() * n_K.y()) +
+             cylinder_half_ * std::abs(n_K.z());
+    }
     const Vector3 k = fcl::detail::getSupport<double>(shape_, n_K);
     return n.dot(X_MK_.translation()) + n_K.dot(k);
   }
@@ -526,6 +537,9 @@ class ShapeMeshDistance {
   std::array<EndInM, 2> ends_{};
   int num_ends_ = 0;
   int frustum_sides_ = 0;
+  bool cylinder_ = false;  // K is an fcl::Cylinderd of this radius and half length
+  double cylinder_radius_ = 0.0;
+  double cylinder_half_ = 0.0;
   long leaf_tests_ = 0;
 };
 
