@@ -98,6 +98,9 @@ struct Rung {
   std::vector<std::uint16_t> id;
   /// (sort_key, index) sorted by key: the window search of the speed limit (filled per step).
   std::vector<std::pair<double, int>> by_key;
+  /// Candidates the clearance hook rejected (one per IK solution), measured only when no
+  /// candidate is left, for the message.
+  std::vector<JointVector> rejected_q;
   BranchChoiceStatus status = BranchChoiceStatus::kOk;
   std::string reason;
 };
@@ -134,15 +137,14 @@ void build_rung(const RobotModel& model, const Isometry3& X_BT, const std::vecto
   rung.sample.clear();
   rung.id.clear();
   rung.by_key.clear();
+  rung.rejected_q.clear();
   rung.status = BranchChoiceStatus::kOk;
   rung.reason.clear();
   int solutions = 0;
   IkSolutions first_failure;
   bool failed = false;
-  // Clearance rejections (candidates counted inside the joint limits) and the best miss.
+  // Clearance rejections (candidates counted inside the joint limits).
   std::size_t rejected = 0;
-  double best_margin = -kInf;
-  ClearanceWitness worst;
   for (std::size_t s = 0; s < angles.size(); ++s) {
     Isometry3 X = X_BT;
     if (angles[s] != 0.0) X.rotate(Eigen::AngleAxisd(angles[s], Vector3::UnitZ()));
@@ -165,15 +167,12 @@ void build_rung(const RobotModel& model, const Isometry3& X_BT, const std::vecto
       if (added > 0 && mode == ClearanceMode::kQuery && !ClearanceKnown::has(known->clear, id)) {
         // The +-2 pi variants of one IK solution place every link identically, so one
         // clearance query decides for all of them.
-        // (Known-colliding ones are queried again: the failure message names the best miss.)
-        ClearanceWitness witness;
-        const double margin = o.clearance->min_margin(rung.q[first], &witness);
-        if (margin < 0.0) {
+        // is_clear prunes each pair at its margin and stops at the first miss: a fraction of
+        // min_margin's cost (the fillet weld's stage 1: 3.5 s of its 4.3 s in min_margin).
+        // (Known-colliding ones are asked again: the failure message names the best miss.)
+        if (!o.clearance->is_clear(rung.q[first])) {
           rejected += added;
-          if (margin > best_margin) {
-            best_margin = margin;
-            worst = witness;
-          }
+          rung.rejected_q.push_back(rung.q[first]);
           if (!ClearanceKnown::has(known->colliding, id)) ClearanceKnown::add(known->colliding, id);
           rung.q.resize(first);
           continue;
@@ -185,6 +184,17 @@ void build_rung(const RobotModel& model, const Isometry3& X_BT, const std::vecto
     }
   }
   if (rung.q.empty() && rejected > 0) {
+    // The best miss, measured now that it is needed.
+    double best_margin = -kInf;
+    ClearanceWitness worst;
+    for (const JointVector& q : rung.rejected_q) {
+      ClearanceWitness witness;
+      const double margin = o.clearance->min_margin(q, &witness);
+      if (margin > best_margin) {
+        best_margin = margin;
+        worst = witness;
+      }
+    }
     rung.status = BranchChoiceStatus::kNoClearance;
     rung.reason = std::to_string(rejected);
     rung.reason.append(

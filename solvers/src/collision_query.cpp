@@ -761,7 +761,7 @@ double triangle_pair_distance(const CollisionPiece& P, const CollisionPiece& Q,
 /// traversal only opens node pairs that can beat it — the same minimum over the triangle pairs).
 PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const CollisionPiece& B,
                            const Isometry3& X_BB, double cutoff, bool& bounded, FastPath* fast,
-                           PieceHint* hint) {
+                           PieceHint* hint, bool need_depth = true) {
   bounded = false;
   PieceResult r;
   // FCL has BVH–shape distance but not shape–BVH: put the mesh first and swap back.
@@ -924,8 +924,11 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
     r.depth = -d;
   } else {
     // A mesh is involved: FCL's distance is 0 (or a placeholder) on overlap; ask collide() for
-    // the contacts and take the deepest.
-    fcl::CollisionRequestd creq(kMaxContacts, true, 1, false, true, kGjkSolver, kGjkTolerance);
+    // the contacts and take the deepest. Without `need_depth` (is_clear) only whether they
+    // overlap: the first contact, no contact data; an overlap is then the smallest negative
+    // distance, its depth 0 (not measured).
+    fcl::CollisionRequestd creq(need_depth ? kMaxContacts : 1, need_depth, 1, false, true,
+                                kGjkSolver, kGjkTolerance);
     fcl::CollisionResultd cres;
     fcl::collide(P.geometry.get(), X_P, Q.geometry.get(), X_Q, creq, cres);
     if (!cres.isCollision()) {
@@ -947,7 +950,7 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
         // FCL: the contact normal points from o1 to o2.
         if (c.normal.norm() > 0.0) n = c.normal.normalized();
       }
-      d = -std::max(depth, 0.0);
+      d = need_depth ? -std::max(depth, 0.0) : -std::numeric_limits<double>::min();
       r.depth = std::max(depth, 0.0);
     }
   }
@@ -997,6 +1000,8 @@ struct CollisionQuery::State {
   };
   std::vector<Order> order;
   unsigned current = 1;
+  /// is_clear(): the pair that missed its margin last (−1: none).
+  int last_miss = -1;
   JointVector q = JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
 
   /// evaluate()'s per-waypoint cache: at configuration q a lower bound on every pair's
@@ -1131,7 +1136,7 @@ struct CollisionQuery::State {
   /// bounding boxes are at least `cutoff` apart are skipped; the returned distance is then a
   /// lower bound ≥ cutoff (exact whenever it is below cutoff). `evaluations` counts FCL calls.
   PieceResult pair_distance(int pair, double cutoff, int& evaluations, bool& error,
-                            std::string& message) {
+                            std::string& message, bool need_depth = true) {
     const CollisionPairInfo& pi = scene->pair_info[pair];
     update_body(pi.a);
     update_body(pi.b);
@@ -1151,7 +1156,7 @@ struct CollisionQuery::State {
         const std::size_t slot =
             static_cast<std::size_t>(ia) * scene->pieces.size() + static_cast<std::size_t>(ib);
         PieceResult r = piece_distance(scene->pieces[ia], X_B[ia], scene->pieces[ib], X_B[ib],
-                                       piece_cutoff, bounded, &fast, &hint[slot]);
+                                       piece_cutoff, bounded, &fast, &hint[slot], need_depth);
         if (bounded) {
           bound = std::min(bound, r.distance);
           continue;
@@ -1299,12 +1304,20 @@ bool CollisionQuery::is_clear(const JointVector& q) {
   State& s = *state_;
   s.set_q(q);
   int evaluations = 0;
-  for (int p = 0; p < static_cast<int>(s.scene->pair_info.size()); ++p) {
+  const int pairs = static_cast<int>(s.scene->pair_info.size());
+  // The pair that missed last is asked first: rejected candidates of one waypoint (stage 1)
+  // mostly miss on the same pair. The answer does not depend on the order.
+  const int first = s.last_miss >= 0 && s.last_miss < pairs ? s.last_miss : 0;
+  for (int t = 0; t < pairs; ++t) {
+    const int p = (first + t) % pairs;
     const double required = s.scene->pair_info[static_cast<std::size_t>(p)].required;
     bool error = false;
     std::string message;
-    const PieceResult r = s.pair_distance(p, required, evaluations, error, message);
-    if (error || !(r.distance >= required)) return false;
+    const PieceResult r = s.pair_distance(p, required, evaluations, error, message, false);
+    if (error || !(r.distance >= required)) {
+      s.last_miss = p;
+      return false;
+    }
   }
   return true;
 }
