@@ -750,6 +750,19 @@ double triangle_pair_distance(const CollisionPiece& P, const CollisionPiece& Q,
   }
 }
 
+/// The answer for separated pieces P and Q at distance d with witness points p_P, p_Q (Base),
+/// back in the caller's order (A, B) when piece_distance swapped them.
+PieceResult separated_result(double d, const Vector3& p_P, const Vector3& p_Q, bool swap) {
+  PieceResult r;
+  const Vector3 v = p_Q - p_P;
+  const Vector3 n = v.norm() > 0.0 ? Vector3(v.normalized()) : Vector3(Vector3::Zero());
+  r.distance = d;
+  r.p_a = swap ? p_Q : p_P;
+  r.p_b = swap ? p_P : p_Q;
+  r.n_ab = swap ? Vector3(-n) : n;
+  return r;
+}
+
 /// Distance of two pieces. With a finite `cutoff` (m, ≥ 0) FCL starts from it as its best
 /// distance so far and prunes every subtree that cannot come closer: the answer is exact when
 /// below the cutoff, else `bounded` is set and the returned distance is a lower bound ≥ cutoff.
@@ -796,13 +809,7 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
         hint->a = ta;
         if (Q.is_bvh) hint->b = tb;
       }
-      const Vector3 v = hull_q - hull_p;
-      const Vector3 n = v.norm() > 0.0 ? Vector3(v.normalized()) : Vector3(Vector3::Zero());
-      r.distance = hull_d;
-      r.p_a = swap ? hull_q : hull_p;
-      r.p_b = swap ? hull_p : hull_q;
-      r.n_ab = swap ? Vector3(-n) : n;
-      return r;
+      return separated_result(hull_d, hull_p, hull_q, swap);
     }
     // Two meshes, one witness off its mesh (a concave part of it faces the other): that mesh
     // exactly against the other's hull, a tighter lower bound, attained when the hull's witness
@@ -832,13 +839,7 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
               hint->a = p_on ? th : f.triangle;
               hint->b = p_on ? f.triangle : th;
             }
-            const Vector3 v = p_q - p_p;
-            const Vector3 n = v.norm() > 0.0 ? Vector3(v.normalized()) : Vector3(Vector3::Zero());
-            r.distance = f.distance;
-            r.p_a = swap ? p_q : p_p;
-            r.p_b = swap ? p_p : p_q;
-            r.n_ab = swap ? Vector3(-n) : n;
-            return r;
+            return separated_result(f.distance, p_p, p_q, swap);
           }
         }
       }
@@ -855,15 +856,7 @@ PieceResult piece_distance(const CollisionPiece& A, const Isometry3& X_BA, const
     }
     if (f.outcome == ShapeMeshDistance::Outcome::kExact) {
       if (hint != nullptr) hint->a = f.triangle;
-      const Vector3 p_p = X_P * f.p_M;
-      const Vector3 p_q = X_P * f.p_K;
-      const Vector3 v = p_q - p_p;
-      const Vector3 n = v.norm() > 0.0 ? Vector3(v.normalized()) : Vector3(Vector3::Zero());
-      r.distance = f.distance;
-      r.p_a = swap ? p_q : p_p;
-      r.p_b = swap ? p_p : p_q;
-      r.n_ab = swap ? Vector3(-n) : n;
-      return r;
+      return separated_result(f.distance, X_P * f.p_M, X_P * f.p_K, swap);
     }
     // Touching or overlapping: FCL's traversal and collide() below measure the depth.
   }
