@@ -244,18 +244,9 @@ class ShapeMeshDistance {
     double radius2;
   };
 
-  /// max over K of n_K·k for the frustum of make_frustum (n_K in K): the vertex of either ring
-  /// nearest in angle to n_K's, found in O(1) where FCL scans every vertex (a third of the
-  /// torch's distance query did).
-  double frustum_support(const Vector3& n_K) const {
-    const auto& c = static_cast<const fcl::Convexd&>(*shape_);
-    const std::vector<Vector3>& v = c.getVertices();
-    const int k = frustum_vertex(n_K);
-    return std::max(n_K.dot(v[static_cast<std::size_t>(k)]),
-                    n_K.dot(v[static_cast<std::size_t>(frustum_sides_ + k)]));
-  }
-
-  /// The frustum's vertex index (in a ring) nearest in angle to n_K.
+  /// The frustum's vertex index (in a ring) nearest in angle to n_K: its support point is that
+  /// vertex of either ring, found in O(1) where FCL scans every vertex (a third of the torch's
+  /// distance query did).
   int frustum_vertex(const Vector3& n_K) const {
     const int n = frustum_sides_;
     const double turns = std::atan2(n_K.y(), n_K.x()) * (n / (2.0 * kPi));
@@ -453,7 +444,7 @@ class ShapeMeshDistance {
   /// max over K of n·k (n unit, in M).
   double support(const Vector3& n) const {
     const Vector3 n_K = X_MK_.linear().transpose() * n;
-    if (frustum_sides_ > 0) return n.dot(X_MK_.translation()) + frustum_support(n_K);
+    if (frustum_sides_ > 0) return n.dot(X_MK_.translation()) + n_K.dot(support_point(n_K));
     if (cylinder_) {  // closed form, inline (FCL's getSupport dispatches on the type per call)
       return n.dot(X_MK_.translation()) +
              cylinder_radius_ * std::sqrt(n_K.x() * n_K.x() + n_K.y() * n_K.y()) +
