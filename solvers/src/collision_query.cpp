@@ -291,9 +291,9 @@ class ShapeMeshDistance {
 
   /// Distance f of p from cylinder C (radius R, half length h; p in C's frame) and its derivative
   /// along d; false when p is inside. The distance to a convex set is convex and, outside it,
-  /// differentiable with gradient (p − closest)/f.
+  /// differentiable with gradient (p − closest)/f. `closest` (may be null): C's nearest point.
   static bool cylinder_distance(const Vector3& p, const Vector3& d, double R, double h, double& f,
-                                double& df) {
+                                double& df, Vector3* closest = nullptr) {
     const double r = std::sqrt(p.x() * p.x() + p.y() * p.y());
     Vector3 e(0.0, 0.0, p.z() - std::clamp(p.z(), -h, h));
     if (r > R) {
@@ -302,6 +302,7 @@ class ShapeMeshDistance {
       e.y() = p.y() * s;
     }
     f = e.norm();
+    if (closest != nullptr) *closest = p - e;
     if (!(f > 0.0)) return false;
     df = e.dot(d) / f;
     return true;
@@ -383,13 +384,10 @@ class ShapeMeshDistance {
     }
     if (!(best < enough)) return std::min(best, lb);
     // Witnesses: the edge point and its nearest point of C, back in M.
-    Vector3 k = best_x;
-    const double r = std::hypot(k.x(), k.y());
-    if (r > R) {
-      k.x() *= R / r;
-      k.y() *= R / r;
-    }
-    k.z() = std::clamp(k.z(), -h, h);
+    Vector3 k = Vector3::Zero();
+    double f = 0.0;
+    double df = 0.0;
+    (void)cylinder_distance(best_x, Vector3::Zero(), R, h, f, df, &k);
     d = best;
     p_K = X_MK_ * k;
     p_M = X_MK_ * best_x;
