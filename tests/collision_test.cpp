@@ -1022,6 +1022,74 @@ TEST(Collision, SolverHookReusesBoundsOnlyWhereTheyProveTheFreshAnswer) {
   EXPECT_GT(reported, 200);  // the tool is near the part and the arm near itself
 }
 
+TEST(Collision, SolverRowIsTheLeastScaledMarginOfTheReportedPairs) {
+  // evaluate_row() prunes every pair that cannot come below the least value so far; truth:
+  // the documented reduction of a fresh evaluate() (every pair within its activation, scaled
+  // by activation / (its activation − required) when that is smaller). Waypoints along a
+  // sweep over a box part (the tool decides) and past a folding elbow (link pairs with their
+  // 5 mm activation decide, scaled), 4 passes each perturbed by less, as the NLP asks.
+  CollisionSceneSpec spec;
+  spec.tool.shapes = {tool_cylinder(0.015, 0.12)};
+  spec.table_z = -0.05;
+  spec.margin = 0.005;
+  const JointVector q0 = (JointVector() << -0.3, -1.3, 1.5, -1.7, -1.5708, 0.0).finished();
+  spec.part = box_mesh(Vector3(0.3, 0.3, 0.2));
+  const Isometry3 X_BT = ur5().forward(q0);
+  spec.X_BP = Eigen::Translation3d(X_BT.translation() - Vector3(0, 0, 0.12 + 0.1 + 0.015));
+  const auto scene = CollisionScene::build(ur5(), spec);
+  CollisionQuery cached(scene);
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double activation = 0.025;
+  int tool_rows = 0;
+  int link_rows = 0;
+  for (int pass = 0; pass < 4; ++pass) {
+    const double step = 0.02 * std::pow(0.1, pass);
+    for (int k = 0; k < 60; ++k) {
+      JointVector q = q0;
+      if (k < 30) {
+        q[0] += 0.4 * k / 29.0;
+        q[1] += 0.1 * std::sin(0.3 * k);
+      } else {
+        q << 0.2, -kPi / 2, 2.5 + 0.6 * (k - 30) / 29.0, 0.3, 0.4, 0.0;
+      }
+      for (int j = 0; j < kNumJoints; ++j) q[j] += step * u(rng);
+      double value = 0.0;
+      JointVector gradient;
+      ASSERT_TRUE(cached.evaluate_row(q, activation, value, gradient));
+      CollisionQuery fresh(scene);
+      std::vector<ClearanceWitness> all;
+      ASSERT_TRUE(fresh.evaluate(q, activation, all));
+      double truth = activation;
+      JointVector truth_gradient = JointVector::Zero();
+      const ClearanceWitness* decides = nullptr;
+      for (const ClearanceWitness& w : all) {
+        const double a = w.activation > 0.0 ? w.activation : activation;
+        const double scale = a < activation ? activation / (a - w.required) : 1.0;
+        if (scale * (w.distance - w.required) < truth) {
+          truth = scale * (w.distance - w.required);
+          truth_gradient = scale * w.gradient_q;
+          decides = &w;
+        }
+      }
+      EXPECT_NEAR(value, truth, 1e-12) << "pass " << pass << " k " << k;
+      // Gradients to 1e-7, as in SolverHookReusesBoundsOnlyWhereTheyProveTheFreshAnswer.
+      EXPECT_LT((gradient - truth_gradient).cwiseAbs().maxCoeff(), 1e-7)
+          << "pass " << pass << " k " << k;
+      if (decides == nullptr) continue;
+      if (decides->body_a == "tool" || decides->body_b == "tool") {
+        ++tool_rows;
+      } else if (decides->body_a.find("link") != std::string::npos &&
+                 decides->body_b.find("link") != std::string::npos) {
+        ++link_rows;
+      }
+    }
+  }
+  // Both kinds of pair decide rows, so both the pruning and the scaled cutoff are exercised.
+  EXPECT_GT(tool_rows, 40);
+  EXPECT_GT(link_rows, 40);
+}
+
 TEST(Collision, LinkPairsEnterTheSolverHookOnlyWithinTheirOwnActivation) {
   // At home the UR5's housings are 10-15 mm apart (upper arm / base the closest): inside the
   // solver's 25 mm but outside self_margin + self_activation (5 mm), so evaluate() reports no

@@ -995,6 +995,7 @@ struct CollisionQuery::State {
   struct HookEntry {
     JointVector q;
     std::vector<double> bound;  // per pair (m)
+    int row_pair = -1;          // the pair that decided evaluate_row() here last (−1: none)
   };
   std::vector<HookEntry> hook;
   std::size_t hook_next = 0;
@@ -1045,7 +1046,7 @@ struct CollisionQuery::State {
     }
     fresh = true;
     if (hook.size() < kHookEntries) {
-      hook.push_back({q_new, {}});
+      hook.push_back({q_new, {}, -1});
       hook_next = hook.size();
       return hook.back();
     }
@@ -1269,6 +1270,73 @@ bool CollisionQuery::evaluate(const JointVector& q, double activation,
       out.push_back(s.witness(p, r));
       out.back().activation = act;
     }
+  }
+  entry.q = q;
+  entry.bound.swap(s.hook_bound);
+  return all_ok;
+}
+
+bool CollisionQuery::evaluate_row(const JointVector& q, double activation, double& value,
+                                  JointVector& gradient) {
+  State& s = *state_;
+  s.set_q(q);
+  if (!(activation == s.hook_activation)) {
+    s.hook.clear();
+    s.hook_next = 0;
+    s.hook_activation = activation;
+  }
+  const int n_pairs = static_cast<int>(s.scene->pair_info.size());
+  bool fresh = false;
+  State::HookEntry& entry = s.hook_entry(q, fresh);
+  const JointVector dq = q - entry.q;
+  s.hook_bound.assign(static_cast<std::size_t>(n_pairs), -kInf);
+  value = activation;
+  gradient.setZero();
+  bool all_ok = true;
+  int evaluations = 0;
+  int best_pair = -1;
+  double best_scale = 1.0;
+  PieceResult best;
+  const int first = entry.row_pair >= 0 && entry.row_pair < n_pairs ? entry.row_pair : 0;
+  for (int t = 0; t < n_pairs; ++t) {
+    const int p = (first + t) % n_pairs;
+    const auto k = static_cast<std::size_t>(p);
+    const CollisionPairInfo& pi = s.scene->pair_info[k];
+    const double act = std::min(activation, pi.activation_cap);
+    ClearanceWitness shape;  // only what clearance_row_scale reads
+    shape.required = pi.required;
+    shape.activation = act;
+    const double scale = clearance_row_scale(shape, activation);
+    // The pair enters below `value` only closer than this (m).
+    const double cut = std::min(act, pi.required + value / scale);
+    if (!fresh) {
+      const double moved = entry.bound[k] - s.relative_motion(p, dq);
+      if (moved >= cut) {
+        s.hook_bound[k] = moved;
+        continue;
+      }
+    }
+    bool error = false;
+    std::string message;
+    const PieceResult r = s.pair_distance(p, std::max(cut, 0.0), evaluations, error, message);
+    if (error) {
+      all_ok = false;
+      continue;
+    }
+    s.hook_bound[k] = r.distance;
+    if (r.distance < cut) {
+      const double v = scale * (r.distance - pi.required);
+      if (v < value) {
+        value = v;
+        best_pair = p;
+        best_scale = scale;
+        best = r;
+      }
+    }
+  }
+  if (best_pair >= 0) {
+    gradient = best_scale * s.witness(best_pair, best).gradient_q;
+    entry.row_pair = best_pair;
   }
   entry.q = q;
   entry.bound.swap(s.hook_bound);

@@ -184,7 +184,6 @@ PathProblem::PathProblem(const RobotModel& model, const std::vector<Isometry3>& 
   kin_.resize(static_cast<std::size_t>(n_));
   clr_value_.assign(static_cast<std::size_t>(n_), 0.0);
   clr_grad_.assign(static_cast<std::size_t>(n_), JointVector::Zero());
-  witnesses_.reserve(64);
 }
 
 Bounds PathProblem::variable_bounds() const {
@@ -332,28 +331,11 @@ bool PathProblem::update_clearance(const double* x) {
   clr_ok_ = true;
   for (int k = 0; k < n_; ++k) {
     const JointVector q = Eigen::Map<const JointVector>(x + 6 * k);
-    witnesses_.clear();
-    if (!o_.clearance->evaluate(q, o_.clearance_activation, witnesses_)) {
+    const auto u = static_cast<std::size_t>(k);
+    if (!o_.clearance->evaluate_row(q, o_.clearance_activation, clr_value_[u], clr_grad_[u])) {
       clr_ok_ = false;
       break;
     }
-    const double act = o_.clearance_activation;
-    double best = act;
-    JointVector grad = JointVector::Zero();
-    for (const ClearanceWitness& wt : witnesses_) {
-      // A pair reported only below a smaller activation a is scaled by act / (a - required):
-      // it then enters at the row's no-witness value (continuous), and is still 0 at contact.
-      const double scale = wt.activation > wt.required && wt.activation < act
-                               ? act / (wt.activation - wt.required)
-                               : 1.0;
-      const double v = scale * (wt.distance - wt.required);
-      if (v < best) {
-        best = v;
-        grad = scale * wt.gradient_q;
-      }
-    }
-    clr_value_[static_cast<std::size_t>(k)] = best;
-    clr_grad_[static_cast<std::size_t>(k)] = grad;
   }
   clr_valid_ = true;
   return clr_ok_;

@@ -34,6 +34,16 @@ struct ClearanceWitness {
   double activation = 0.0;
 };
 
+/// The factor by which the path solver's clearance row scales the margin (distance − required)
+/// of witness `w` at row activation `activation` (m): 1, or activation / (w.activation −
+/// w.required) for a pair reported only below a smaller activation, so that such a pair enters
+/// the row at the row's no-witness value (continuous) and is still 0 at contact.
+[[nodiscard]] inline double clearance_row_scale(const ClearanceWitness& w, double activation) {
+  return w.activation > w.required && w.activation < activation
+             ? activation / (w.activation - w.required)
+             : 1.0;
+}
+
 /// Clearance queries at one joint configuration. Implementations keep mutable query state
 /// (transforms of collision objects), so one instance per thread.
 class ClearanceEvaluator {
@@ -48,6 +58,30 @@ class ClearanceEvaluator {
   virtual bool evaluate(const JointVector& q, double activation,
                         std::vector<ClearanceWitness>& out) = 0;
 
+  /// The path solver's clearance row at `q`: over the pairs evaluate() would report, the least
+  /// v = clearance_row_scale(w, activation)·(w.distance − w.required), with its gradient
+  /// (1/rad·m); `value` = `activation` and a zero gradient when there is none. Of tied pairs
+  /// the default keeps the first in evaluate()'s order (an implementation documents its own).
+  /// Returns false when a pair could not be evaluated. The default reduces evaluate(); an
+  /// implementation may instead skip the pairs it proves cannot attain the least value (the
+  /// same value for less work).
+  virtual bool evaluate_row(const JointVector& q, double activation, double& value,
+                            JointVector& gradient) {
+    row_witnesses_.clear();
+    value = activation;
+    gradient.setZero();
+    if (!evaluate(q, activation, row_witnesses_)) return false;
+    for (const ClearanceWitness& w : row_witnesses_) {
+      const double scale = clearance_row_scale(w, activation);
+      const double v = scale * (w.distance - w.required);
+      if (v < value) {
+        value = v;
+        gradient = scale * w.gradient_q;
+      }
+    }
+    return true;
+  }
+
   /// The smallest (distance - required) over all checked pairs at `q` (m); negative means a
   /// margin is violated. `worst`, when not null, receives the pair attaining it.
   virtual double min_margin(const JointVector& q, ClearanceWitness* worst) = 0;
@@ -56,6 +90,9 @@ class ClearanceEvaluator {
   /// when one does not or cannot be evaluated. An implementation may answer faster than
   /// min_margin (it need not find the minimum); the default asks min_margin.
   virtual bool is_clear(const JointVector& q) { return min_margin(q, nullptr) >= 0.0; }
+
+ private:
+  std::vector<ClearanceWitness> row_witnesses_;  // evaluate_row()'s, reused
 };
 
 }  // namespace urcam

@@ -268,6 +268,14 @@ class CollisionQuery final : public ClearanceEvaluator {
   bool evaluate(const JointVector& q, double activation,
                 std::vector<ClearanceWitness>& out) override;
 
+  /// The solver's clearance row (see ClearanceEvaluator::evaluate_row) without measuring what
+  /// cannot attain it: the pair that decided this waypoint's row last time first, then each
+  /// pair only until a bound proves it cannot come below the least value so far (its cutoff is
+  /// required + value / scale, not the activation). Shares evaluate()'s per-waypoint bounds.
+  /// Of tied pairs the first measured is kept. One witness Jacobian per call.
+  bool evaluate_row(const JointVector& q, double activation, double& value,
+                    JointVector& gradient) override;
+
   /// Smallest (distance − required) at q (m); `worst` receives the pair. Returns −infinity when
   /// a pair cannot be evaluated (so a caller can never read it as clear).
   double min_margin(const JointVector& q, ClearanceWitness* worst) override;

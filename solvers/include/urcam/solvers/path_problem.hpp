@@ -221,7 +221,6 @@ class PathProblem final : public NonlinearProgram {
   std::vector<JointVector> clr_grad_;
   bool clr_valid_ = false;
   bool clr_ok_ = true;
-  std::vector<ClearanceWitness> witnesses_;
 };
 
 /// How `solve_path` ended.
