@@ -18,6 +18,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
 
 # Where the built-in robot descriptions live: in the source tree while building, under the
 # install prefix once installed (see robots::builtin_data_dir for the search order).

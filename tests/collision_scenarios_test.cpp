@@ -267,6 +267,43 @@ TEST(CollisionScenarios, WallSeamFreeZ180ClearsTheWallByTheMargin) {
               targets.size(), min_margin, min_wall, theta_min * 180.0 / kPi);
 }
 
+TEST(CollisionScenarios, ClearanceThreadsChangeNeitherTheSolutionNorItsDeterminism) {
+  // The clearance rows split over 1, 2, 3 or 7 threads (CollisionQuery workers, each with its own
+  // caches). Each worker's values are exact, so the solves end at the same joints. Where the
+  // side unit's face runs parallel to the wall the nearest points are not unique: which one a
+  // query keeps (so which subgradient the row gets) depends on its history, and the iterates
+  // may differ on the way (here 16 iterations with 1 or 3 threads, 28 with 2, 19 with 7).
+  // With a fixed count two runs are bit for bit the same.
+  const auto scene = CollisionScene::build(ur5(), wall_cell());
+  const std::vector<Isometry3> targets = wall_seam_targets();
+  auto solve = [&](int threads) {
+    CollisionQuery query(scene);
+    PathSolveOptions o = wall_options(&query, kPi);
+    o.problem.clearance_threads = threads;
+    return solvers::solve_path(ur5(), targets, o);
+  };
+  const PathSolveResult one = solve(1);
+  ASSERT_EQ(one.status, PathSolveStatus::kSolved) << one.message;
+  for (int threads : {2, 3, 7}) {
+    const PathSolveResult r = solve(threads);
+    ASSERT_EQ(r.status, PathSolveStatus::kSolved) << r.message;
+    ASSERT_EQ(r.q.size(), one.q.size());
+    double dq = 0.0;
+    for (std::size_t k = 0; k < r.q.size(); ++k) {
+      dq = std::max(dq, (r.q[k] - one.q[k]).cwiseAbs().maxCoeff());
+      EXPECT_NEAR(r.margins[k].clearance, one.margins[k].clearance, 1e-9) << threads << " " << k;
+    }
+    std::printf("%d threads: %d iterations (1 thread: %d), max |q - q(1 thread)| = %.3g rad\n",
+                threads, r.statistics.iterations, one.statistics.iterations, dq);
+    EXPECT_LT(dq, 1e-7) << threads;
+  }
+  const PathSolveResult a = solve(2);
+  const PathSolveResult b = solve(2);
+  ASSERT_EQ(a.q.size(), b.q.size());
+  EXPECT_EQ(a.statistics.iterations, b.statistics.iterations);
+  for (std::size_t k = 0; k < a.q.size(); ++k) EXPECT_TRUE(a.q[k] == b.q[k]) << k;
+}
+
 TEST(CollisionScenarios, WallSeamFreeZ0ReportsTheFirstCollidingWaypointAndThePair) {
   const auto scene = CollisionScene::build(ur5(), wall_cell());
   const std::vector<Isometry3> targets = wall_seam_targets();

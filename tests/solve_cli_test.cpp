@@ -215,7 +215,7 @@ TEST(SolveCli, HelpDescribesBothStages) {
   ASSERT_EQ(r.exit_code, 0) << describe(r);
   EXPECT_NE(r.out.find("stage 2, one nonlinear"), std::string::npos) << r.out;
   for (const char* flag : {"--free-z", "--position-tol", "--tilt-tol", "--solver", "--hessian",
-                           "--max-iter", "--allow-partial", "--report"}) {
+                           "--max-iter", "--threads", "--allow-partial", "--report"}) {
     EXPECT_NE(r.out.find(flag), std::string::npos) << flag;
   }
 }
@@ -352,6 +352,7 @@ TEST(SolveCli, BadStageTwoFlagsExitTwo) {
       {{"--position-tol", "-1mm"}, "--position-tol: expected a length >= 0, got '-1mm'"},
       {{"--tilt-tol", "95deg"}, "--tilt-tol: expected an angle in [0, 90deg), got '95deg'"},
       {{"--max-iter", "0"}, "--max-iter: expected an integer >= 1, got '0'"},
+      {{"--threads", "0"}, "--threads: expected an integer in [1, 64], got '0'"},
   };
   for (const auto& [extra, message] : cases) {
     std::vector<std::string> args = {"solve", in.string(), "-o", out.string(), "--robot", "ur5"};

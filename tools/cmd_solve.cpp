@@ -50,6 +50,7 @@ struct SolveArgs {
   std::string position_tol = "0";
   std::string tilt_tol = "0";
   int max_iter = 200;
+  int threads = 2;  ///< --threads: clearance evaluation threads
   std::string hessian = "exact";
   std::optional<std::string> weight_step;         ///< --weight-step W or w1,..,w6
   std::optional<std::string> weight_accel;        ///< --weight-accel W or w1,..,w6
@@ -183,6 +184,12 @@ solvers::PathSolveOptions parse_options(const SolveArgs& args) {
     throw UsageError(m);
   }
   o.max_iterations = args.max_iter;
+  if (args.threads < 1 || args.threads > 64) {
+    std::string m = "--threads: expected an integer in [1, 64], got '";
+    m.append(std::to_string(args.threads)).append("'");
+    throw UsageError(m);
+  }
+  o.problem.clearance_threads = args.threads;
   if (args.hessian == "exact") {
     o.hessian = solvers::HessianMode::kExact;
   } else if (args.hessian == "lbfgs") {
@@ -288,6 +295,7 @@ json report_json(const SolveArgs& args, const solvers::PathSolveOptions& o,
                   {"position_tolerance", o.problem.position_tolerance},
                   {"tilt_tolerance", o.problem.tilt_tolerance},
                   {"max_iterations", o.max_iterations},
+                  {"clearance_threads", o.problem.clearance_threads},
                   {"tolerance", o.tolerance},
                   {"constraint_tolerance", o.constraint_tolerance}};
   const solvers::PathObjectiveWeights& w = o.problem.weights;
@@ -540,6 +548,9 @@ CommandRunner add_solve_command(CLI::App& app) {
                   "Allowed tool-axis tilt from the target Z, e.g. 1deg, < 90deg. Default 0");
   cmd->add_option("--max-iter", args->max_iter,
                   "Stage 2 iteration limit (NLopt: evaluations). Default 200");
+  cmd->add_option("--threads", args->threads,
+                  "Threads measuring the clearance rows (collision-aware solves), 1-64. "
+                  "Default 2");
   cmd->add_option("--hessian", args->hessian,
                   "exact (default: analytic Hessian of the Lagrangian) or lbfgs");
   cmd->add_option("--weight-step", args->weight_step,

@@ -1343,6 +1343,16 @@ bool CollisionQuery::evaluate_row(const JointVector& q, double activation, doubl
   return all_ok;
 }
 
+ClearanceEvaluator* CollisionQuery::worker(int i) {
+  if (i < 1)
+    throw std::invalid_argument("CollisionQuery::worker: expected i >= 1, got " +
+                                std::to_string(i));
+  const auto k = static_cast<std::size_t>(i - 1);
+  if (workers_.size() <= k) workers_.resize(k + 1);
+  if (!workers_[k]) workers_[k] = std::make_unique<CollisionQuery>(scene_);
+  return workers_[k].get();
+}
+
 double CollisionQuery::min_margin(const JointVector& q, ClearanceWitness* worst) {
   const CellClearance c = query(q);
   if (!c.ok) return -kInf;

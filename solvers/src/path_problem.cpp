@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "parallel.hpp"
+
 namespace urcam::solvers {
 namespace {
 
@@ -68,6 +70,9 @@ PathProblem::PathProblem(const RobotModel& model, const std::vector<Isometry3>& 
   }
   if (!(o_.clearance_activation > 0.0) || !std::isfinite(o_.clearance_activation)) {
     misuse("clearance_activation > 0 m", std::to_string(o_.clearance_activation));
+  }
+  if (o_.clearance_threads < 1 || o_.clearance_threads > 64) {
+    misuse("clearance_threads in [1, 64]", std::to_string(o_.clearance_threads));
   }
   const PathObjectiveWeights& w = o_.weights;
   const double scalars[] = {w.wrist, w.elbow, w.shoulder, w.tilt, w.rotation};
@@ -184,6 +189,14 @@ PathProblem::PathProblem(const RobotModel& model, const std::vector<Isometry3>& 
   kin_.resize(static_cast<std::size_t>(n_));
   clr_value_.assign(static_cast<std::size_t>(n_), 0.0);
   clr_grad_.assign(static_cast<std::size_t>(n_), JointVector::Zero());
+  if (o_.clearance != nullptr) {
+    clr_eval_.push_back(o_.clearance);
+    for (int t = 1; t < std::min(o_.clearance_threads, n_); ++t) {
+      ClearanceEvaluator* worker = o_.clearance->worker(t);
+      if (worker == nullptr) break;
+      clr_eval_.push_back(worker);
+    }
+  }
 }
 
 Bounds PathProblem::variable_bounds() const {
@@ -328,15 +341,22 @@ void PathProblem::update(const double* x, bool new_x) {
 bool PathProblem::update_clearance(const double* x) {
   if (o_.clearance == nullptr) return true;
   if (clr_valid_) return clr_ok_;
-  clr_ok_ = true;
-  for (int k = 0; k < n_; ++k) {
-    const JointVector q = Eigen::Map<const JointVector>(x + 6 * k);
-    const auto u = static_cast<std::size_t>(k);
-    if (!o_.clearance->evaluate_row(q, o_.clearance_activation, clr_value_[u], clr_grad_[u])) {
-      clr_ok_ = false;
-      break;
+  // Waypoints [b, e) with thread t's evaluator; false on a failed pair (or an exception: the
+  // callbacks never throw).
+  auto rows = [&](int t, int b, int e) noexcept {
+    try {
+      ClearanceEvaluator& c = *clr_eval_[static_cast<std::size_t>(t)];
+      for (int k = b; k < e; ++k) {
+        const JointVector q = Eigen::Map<const JointVector>(x + 6 * k);
+        const auto u = static_cast<std::size_t>(k);
+        if (!c.evaluate_row(q, o_.clearance_activation, clr_value_[u], clr_grad_[u])) return false;
+      }
+      return true;
+    } catch (...) {
+      return false;
     }
-  }
+  };
+  clr_ok_ = detail::run_blocks(static_cast<int>(clr_eval_.size()), n_, rows);
   clr_valid_ = true;
   return clr_ok_;
 }
@@ -638,7 +658,24 @@ std::vector<WaypointMargins> PathProblem::margins(const std::vector<JointVector>
           ((q[k] - q[k - 1]).cwiseAbs().cwiseQuotient(step_max_[k - 1]) * o_.speed_slack)
               .maxCoeff();
     }
-    if (o_.clearance != nullptr) m.clearance = o_.clearance->min_margin(q[k], nullptr);
+  }
+  if (!clr_eval_.empty()) {
+    auto block = [&](int t, int b, int e) noexcept {
+      try {
+        ClearanceEvaluator& c = *clr_eval_[static_cast<std::size_t>(t)];
+        for (int k = b; k < e; ++k) {
+          const auto u = static_cast<std::size_t>(k);
+          out[u].clearance = c.min_margin(q[u], nullptr);
+        }
+        return true;
+      } catch (...) {
+        return false;
+      }
+    };
+    if (!detail::run_blocks(static_cast<int>(clr_eval_.size()), static_cast<int>(q.size()),
+                            block)) {
+      throw std::runtime_error("PathProblem::margins: a clearance query failed");
+    }
   }
   return out;
 }

@@ -91,6 +91,16 @@ class ClearanceEvaluator {
   /// min_margin (it need not find the minimum); the default asks min_margin.
   virtual bool is_clear(const JointVector& q) { return min_margin(q, nullptr) >= 0.0; }
 
+  /// Another evaluator over the same cell for worker thread `i` (≥ 1), with its own query
+  /// state, owned by this one and kept (state included) until it is destroyed, so that a caller
+  /// that splits its waypoints over threads finds its caches again at the next call. Null when
+  /// the implementation has none (the caller then stays on one thread; the default). Ask from
+  /// one thread only, before handing the workers out.
+  virtual ClearanceEvaluator* worker(int i) {
+    (void)i;
+    return nullptr;
+  }
+
  private:
   std::vector<ClearanceWitness> row_witnesses_;  // evaluate_row()'s, reused
 };

@@ -276,6 +276,10 @@ class CollisionQuery final : public ClearanceEvaluator {
   bool evaluate_row(const JointVector& q, double activation, double& value,
                     JointVector& gradient) override;
 
+  /// A CollisionQuery over the same scene for worker thread i ≥ 1 (created on first use, kept
+  /// with its caches). Throws std::invalid_argument for i < 1.
+  ClearanceEvaluator* worker(int i) override;
+
   /// Smallest (distance − required) at q (m); `worst` receives the pair. Returns −infinity when
   /// a pair cannot be evaluated (so a caller can never read it as clear).
   double min_margin(const JointVector& q, ClearanceWitness* worst) override;
@@ -312,6 +316,7 @@ class CollisionQuery final : public ClearanceEvaluator {
  private:
   std::shared_ptr<const CollisionScene> scene_;
   std::unique_ptr<State> state_;
+  std::vector<std::unique_ptr<CollisionQuery>> workers_;  // worker(i) at i − 1
 };
 
 }  // namespace urcam::solvers

@@ -96,6 +96,15 @@ struct PathProblemOptions {
   /// Distance (m, > 0) under which a pair is part of the active set. Must exceed every pair's
   /// `required` margin. Default 0.05 m.
   double clearance_activation = 0.05;
+  /// Threads (≥ 1, ≤ 64) that evaluate the clearance rows at each new x and the final margins:
+  /// thread t takes the t-th of as many contiguous blocks of waypoints, with
+  /// `clearance->worker(t)` (its own state and caches) for t ≥ 1. 1, or an evaluator without
+  /// workers: the calling thread alone. The row values are the same for every count (each
+  /// worker's are exact); where a pair's nearest points are not unique (parallel faces) which
+  /// one is kept, so the row's subgradient, depends on the query's history, and the iterates
+  /// may differ (docs/collision.md "Threads"). For a given count the result is deterministic.
+  /// Default 2 (the clearance rows are most of a collision-aware solve's evaluation time).
+  int clearance_threads = 2;
   /// Which joint-step rows |q_{k+1,j} - q_{k,j}| <= v_max_j dt_k slack the NLP holds: 6 (N - 1)
   /// flags, step k joint j at 6 k + j, non-zero = held. Empty (default): all of them.
   /// `solve_path` leaves out the rows its warm start is far from (see
@@ -221,6 +230,7 @@ class PathProblem final : public NonlinearProgram {
   std::vector<JointVector> clr_grad_;
   bool clr_valid_ = false;
   bool clr_ok_ = true;
+  std::vector<ClearanceEvaluator*> clr_eval_;  // per thread: clearance, then its workers
 };
 
 /// How `solve_path` ended.
