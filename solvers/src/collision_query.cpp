@@ -469,12 +469,17 @@ class ShapeMeshDistance {
   /// either way), before the costlier centre direction.
   double box_bound(const Vector3& c, const Matrix3& R, const Vector3& e, double enough) const {
     double lb = -kInf;
-    // The best pair's normal (last) prunes most, then the axis.
-    for (int k = n_dirs_ - 1; k >= 0; --k) {
-      const double m = dirs_[k].dot(c) - (R.transpose() * dirs_[k]).cwiseAbs().dot(e);
-      lb = std::max(lb, m - h_[k]);
+    // The best pair's normal prunes most, then the axis, both ways from one projection (the
+    // box's extent along z and −z is the same).
+    if (n_dirs_ > kFixed) {
+      const Vector3& n = dirs_[kFixed];
+      lb = n.dot(c) - (R.transpose() * n).cwiseAbs().dot(e) - h_[kFixed];
       if (lb >= enough) return lb;
     }
+    const double zc = dirs_[0].dot(c);
+    const double ze = (R.transpose() * dirs_[0]).cwiseAbs().dot(e);
+    lb = std::max({lb, zc - ze - h_[0], -zc - ze - h_[1]});
+    if (lb >= enough) return lb;
     Vector3 u = c - c_K_;
     const double len = u.norm();
     if (len > 0.0) {
@@ -501,11 +506,17 @@ class ShapeMeshDistance {
     const Vector3& b = v[f[1]];
     const Vector3& c = v[f[2]];
     double lb = -kInf;
-    for (int k = n_dirs_ - 1; k >= 0; --k) {
-      const Vector3& n = dirs_[k];
-      lb = std::max(lb, std::min({n.dot(a), n.dot(b), n.dot(c)}) - h_[k]);
+    if (n_dirs_ > kFixed) {
+      const Vector3& n = dirs_[kFixed];
+      lb = std::min({n.dot(a), n.dot(b), n.dot(c)}) - h_[kFixed];
       if (lb >= enough) return lb;
     }
+    const Vector3& z = dirs_[0];  // dirs_[1] = −z
+    const double za = z.dot(a);
+    const double zb = z.dot(b);
+    const double zc = z.dot(c);
+    lb = std::max({lb, std::min({za, zb, zc}) - h_[0], -std::max({za, zb, zc}) - h_[1]});
+    if (lb >= enough) return lb;
     Vector3 u = (a + b + c) / 3.0 - c_K_;
     const double len = u.norm();
     if (len > 0.0) {
