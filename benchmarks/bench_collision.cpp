@@ -388,7 +388,7 @@ void BM_SolvePath(benchmark::State& state) {
   if (collisions) {
     o.stage1.clearance = &query;
     o.problem.clearance = &query;
-    o.problem.clearance_activation = kMargin + 0.02;  // as plan and `urcam solve`
+    o.problem.clearance_activation = kMargin + solvers::kClearanceLead;  // as plan, urcam solve
   }
   state.SetLabel(!collisions ? "collisions off"
                  : state.range(0) == 2 ? "collisions on, link hulls"

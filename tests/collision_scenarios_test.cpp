@@ -202,7 +202,7 @@ PathSolveOptions wall_options(CollisionQuery* query, double free_z) {
   o.stage1.X_FT.translation() = Vector3(0, 0, kTcpZ);
   o.stage1.clearance = query;
   o.problem.clearance = query;
-  o.problem.clearance_activation = kMargin + 0.02;
+  o.problem.clearance_activation = kMargin + solvers::kClearanceLead;
   return o;
 }
 
@@ -272,7 +272,7 @@ TEST(CollisionScenarios, ClearanceThreadsChangeNeitherTheSolutionNorItsDetermini
   // caches). Each worker's values are exact, so the solves end at the same joints. Where the
   // side unit's face runs parallel to the wall the nearest points are not unique: which one a
   // query keeps (so which subgradient the row gets) depends on its history, and the iterates
-  // may differ on the way (here 16 iterations with 1 or 3 threads, 28 with 2, 19 with 7).
+  // may differ on the way (here 22 iterations with 1 or 3 threads, 14 with 2, 15 with 7).
   // With a fixed count two runs are bit for bit the same.
   const auto scene = CollisionScene::build(ur5(), wall_cell());
   const std::vector<Isometry3> targets = wall_seam_targets();
@@ -414,7 +414,7 @@ TEST(CollisionScenarios, FilletWeldRoundTheTubeFootClearsPlateTubeAndLinks) {
   o.stage1.X_FT = spec.tool.X_TC;
   o.stage1.clearance = &query;
   o.problem.clearance = &query;
-  o.problem.clearance_activation = spec.margin + 0.02;
+  o.problem.clearance_activation = spec.margin + solvers::kClearanceLead;
   const PathSolveResult r = solvers::solve_path(ur5(), targets, o);
   ASSERT_EQ(r.status, PathSolveStatus::kSolved) << r.message;
   ASSERT_EQ(r.q.size(), targets.size());

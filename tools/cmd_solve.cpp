@@ -363,8 +363,8 @@ int run_solve(const SolveArgs& args, std::ostream& out) {
     query = std::make_unique<solvers::CollisionQuery>(scene);
     o.stage1.clearance = query.get();
     o.problem.clearance = query.get();
-    // Pairs enter the NLP's active set 20 mm before they reach their margin.
-    o.problem.clearance_activation = scene->margin() + 0.02;
+    // Pairs enter the NLP's active set kClearanceLead before they reach their margin.
+    o.problem.clearance_activation = scene->margin() + solvers::kClearanceLead;
   }
 
   Trajectory path;

@@ -320,8 +320,8 @@ class Runner {
     if (query_) {
       so.stage1.clearance = query_.get();
       so.problem.clearance = query_.get();
-      // Pairs enter the NLP's active set 20 mm before they reach their margin.
-      so.problem.clearance_activation = job_.planner.collision_margin + 0.02;
+      // Pairs enter the NLP's active set kClearanceLead before they reach their margin.
+      so.problem.clearance_activation = job_.planner.collision_margin + solvers::kClearanceLead;
     }
     const solvers::PathSolveResult r = solvers::solve_path(robot_, targets, so);
     m["status"] = solvers::to_string(r.status);

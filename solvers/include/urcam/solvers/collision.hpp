@@ -95,6 +95,14 @@ enum class LinkGeometry {
   kMesh,
 };
 
+/// How far before its required margin a pair enters the joint-path NLP's clearance row (m): the
+/// solver's activation distance is the cell's margin plus this wherever urcam builds a
+/// collision-aware solve (`urcam solve`, `urcam plan`, `urcam bench`). The row is continuous
+/// at the activation either way; the lead only decides how early a pair's gradient shows. 10
+/// mm against the earlier 20 mm (docs/collision.md "Threads"): the same plans, fewer exact
+/// tool–part answers.
+inline constexpr double kClearanceLead = 0.01;
+
 /// Everything in a cell besides the robot.
 struct CollisionSceneSpec {
   ToolSpec tool;
