@@ -8,15 +8,16 @@
 // (b) BM_WholeCellQuery/BVH: the whole UR5 cell (7 links as the convex hulls of their meshes,
 //     the cylinder tool, a table, the torus) per waypoint with `query` (minimum margin and its
 //     pair: what stage 1 and the report ask), BVH 0 OBBRSS, 1 RSS, 2 kIOS; BM_SolverHook:
-//     `evaluate` with the solver's activation distance (margin 5 mm + 20 mm), what stage 2 asks
+//     `evaluate` with activation margin 5 mm + 20 mm (stage 2 now asks margin + kClearanceLead)
 //     at every NLP point. Waypoints: 200 downward poses 5-25 mm above the torus. Target: <= 100
 //     us. *LinkMeshes: the same with the exact link meshes (LinkGeometry::kMesh).
 // (c) BM_SolvePath/COLLISIONS: solve_path (stage 1 + Ipopt, exact Hessian) of a 2 400-waypoint
 //     Lissajous drawing over a 100 000-triangle wavy plate, the cylinder tool pointing down with
 //     its end 10-50 mm above the plate, 5 mm margin; COLLISIONS 0 off, 1 on (the whole UR5 cell,
 //     stage 1 rejects colliding candidates, stage 2 keeps the margin; link meshes, the default),
-//     2 on with the links as convex hulls. Target: on <= 2 x off;
-//     the ratio is the quotient of the two medians.
+//     2 on with the links as convex hulls, 3 as 1 on one thread (PathProblemOptions::
+//     clearance_threads = 1; 1 and 2 use the default 2). Target: on <= 2 x off; the ratio is the
+//     quotient of the two medians of Time (wall clock); CPU is the process's (all threads).
 // Also: BM_WholeCellQueryPlate (../shared/data/meshes/plate_round_tube_fillet_weld.stl) and
 // BM_SegmentCheck (conservative advancement between neighbouring waypoints).
 //
@@ -363,7 +364,8 @@ std::vector<Isometry3> drawing_over_plate() {
   return X;
 }
 
-// Argument: collisions (0 off, 1 on with the link meshes (the default), 2 on with link hulls).
+// Argument: collisions (0 off, 1 on with the link meshes (the default), 2 on with link hulls,
+// 3 as 1 with the clearance rows on one thread instead of the default 2).
 void BM_SolvePath(benchmark::State& state) {
   const bool collisions = state.range(0) != 0;
   static const auto part = wavy_plate();
@@ -389,9 +391,11 @@ void BM_SolvePath(benchmark::State& state) {
     o.stage1.clearance = &query;
     o.problem.clearance = &query;
     o.problem.clearance_activation = kMargin + solvers::kClearanceLead;  // as plan, urcam solve
+    if (state.range(0) == 3) o.problem.clearance_threads = 1;
   }
-  state.SetLabel(!collisions ? "collisions off"
+  state.SetLabel(!collisions           ? "collisions off"
                  : state.range(0) == 2 ? "collisions on, link hulls"
+                 : state.range(0) == 3 ? "collisions on, link meshes, 1 thread"
                                        : "collisions on, link meshes");
   double stage1 = 0.0;
   double stage2 = 0.0;
@@ -422,7 +426,15 @@ BENCHMARK(BM_SolverHook)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SolverHookLinkMeshes)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_WholeCellQueryPlate)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SegmentCheck)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_SolvePath)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_SolvePath)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->Arg(3)
+    ->MeasureProcessCPUTime()  // CPU: both threads of the clearance rows
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace
 
