@@ -1038,6 +1038,7 @@ TEST(Collision, SolverRowIsTheLeastScaledMarginOfTheReportedPairs) {
   spec.X_BP = Eigen::Translation3d(X_BT.translation() - Vector3(0, 0, 0.12 + 0.1 + 0.015));
   const auto scene = CollisionScene::build(ur5(), spec);
   CollisionQuery cached(scene);
+  CollisionQuery unkeyed(scene);
   std::mt19937_64 rng(21);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   const double activation = 0.025;
@@ -1056,7 +1057,12 @@ TEST(Collision, SolverRowIsTheLeastScaledMarginOfTheReportedPairs) {
       for (int j = 0; j < kNumJoints; ++j) q[j] += step * u(rng);
       double value = 0.0;
       JointVector gradient;
-      ASSERT_TRUE(cached.evaluate_row(q, activation, value, gradient));
+      // Keyed by waypoint as the solver does, and on a second query by proximity alone.
+      ASSERT_TRUE(cached.evaluate_row(q, activation, value, gradient, k));
+      double value_unkeyed = 0.0;
+      JointVector gradient_unkeyed;
+      ASSERT_TRUE(unkeyed.evaluate_row(q, activation, value_unkeyed, gradient_unkeyed, -1));
+      EXPECT_NEAR(value_unkeyed, value, 1e-12);
       CollisionQuery fresh(scene);
       std::vector<ClearanceWitness> all;
       ASSERT_TRUE(fresh.evaluate(q, activation, all));

@@ -1009,6 +1009,7 @@ struct CollisionQuery::State {
     int row_pair = -1;          // the pair that decided evaluate_row() here last (−1: none)
   };
   std::vector<HookEntry> hook;
+  std::vector<HookEntry> keyed;  // evaluate_row()'s entries by key
   std::size_t hook_next = 0;
   double hook_activation = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> hook_bound;  // scratch
@@ -1019,8 +1020,20 @@ struct CollisionQuery::State {
   /// last one used is nearer than the first, a copy of it is appended instead (the next
   /// waypoint of the first pass gets its own entry). Else the nearest within kHookRadius, else
   /// a new entry.
-  HookEntry& hook_entry(const JointVector& q_new, bool& fresh) {
+  HookEntry& hook_entry(const JointVector& q_new, bool& fresh, int key = -1) {
     fresh = false;
+    // A key names the waypoint: its own entry, whatever the distance (the motion bound holds
+    // between any two configurations). Matching by proximity instead took the previous
+    // waypoint's entry for ~90 % of BM_SolvePath's calls (the waypoints are closer to each
+    // other than a stale entry to its own), with a 10x larger motion bound.
+    if (key >= 0 && static_cast<std::size_t>(key) < kHookEntries) {
+      const auto u = static_cast<std::size_t>(key);
+      if (keyed.size() <= u) keyed.resize(u + 1);
+      HookEntry& e = keyed[u];
+      fresh = e.bound.empty();
+      if (fresh) e.q = q_new;
+      return e;
+    }
     auto dist = [&](std::size_t i) { return (hook[i].q - q_new).cwiseAbs().maxCoeff(); };
     if (!hook.empty()) {
       const std::size_t last = (hook_next + hook.size() - 1) % hook.size();
@@ -1249,6 +1262,7 @@ bool CollisionQuery::evaluate(const JointVector& q, double activation,
   s.set_q(q);
   if (!(activation == s.hook_activation)) {  // the bounds are only reused for one activation
     s.hook.clear();
+    s.keyed.clear();
     s.hook_next = 0;
     s.hook_activation = activation;
   }
@@ -1288,17 +1302,18 @@ bool CollisionQuery::evaluate(const JointVector& q, double activation,
 }
 
 bool CollisionQuery::evaluate_row(const JointVector& q, double activation, double& value,
-                                  JointVector& gradient) {
+                                  JointVector& gradient, int key) {
   State& s = *state_;
   s.set_q(q);
   if (!(activation == s.hook_activation)) {
     s.hook.clear();
+    s.keyed.clear();
     s.hook_next = 0;
     s.hook_activation = activation;
   }
   const int n_pairs = static_cast<int>(s.scene->pair_info.size());
   bool fresh = false;
-  State::HookEntry& entry = s.hook_entry(q, fresh);
+  State::HookEntry& entry = s.hook_entry(q, fresh, key);
   const JointVector dq = q - entry.q;
   s.hook_bound.assign(static_cast<std::size_t>(n_pairs), -kInf);
   value = activation;
@@ -1321,8 +1336,11 @@ bool CollisionQuery::evaluate_row(const JointVector& q, double activation, doubl
     // The pair enters below `value` only closer than this (m).
     const double cut = std::min(act, pi.required + value / scale);
     if (!fresh) {
+      // Only a bound that proves the pair apart (> 0) carries over: the distance is
+      // 1-Lipschitz in the motion while the pair is apart, a penetration depth (a per-triangle
+      // estimate) is not.
       const double moved = entry.bound[k] - s.relative_motion(p, dq);
-      if (moved >= cut) {
+      if (moved >= cut && moved > 0.0) {
         s.hook_bound[k] = moved;
         continue;
       }

@@ -349,7 +349,9 @@ bool PathProblem::update_clearance(const double* x) {
       for (int k = b; k < e; ++k) {
         const JointVector q = Eigen::Map<const JointVector>(x + 6 * k);
         const auto u = static_cast<std::size_t>(k);
-        if (!c.evaluate_row(q, o_.clearance_activation, clr_value_[u], clr_grad_[u])) return false;
+        if (!c.evaluate_row(q, o_.clearance_activation, clr_value_[u], clr_grad_[u], k)) {
+          return false;
+        }
       }
       return true;
     } catch (...) {

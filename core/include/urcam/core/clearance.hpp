@@ -64,9 +64,13 @@ class ClearanceEvaluator {
   /// the default keeps the first in evaluate()'s order (an implementation documents its own).
   /// Returns false when a pair could not be evaluated. The default reduces evaluate(); an
   /// implementation may instead skip the pairs it proves cannot attain the least value (the
-  /// same value for less work).
+  /// same value for less work). `key` (≥ 0, or −1 for none): the caller's name for this
+  /// configuration across calls, e.g. the waypoint index, for an implementation that keeps
+  /// state per configuration (the solver asks for the same waypoints at every iterate); the
+  /// value never depends on it.
   virtual bool evaluate_row(const JointVector& q, double activation, double& value,
-                            JointVector& gradient) {
+                            JointVector& gradient, int key) {
+    (void)key;
     row_witnesses_.clear();
     value = activation;
     gradient.setZero();

@@ -281,8 +281,8 @@ class CollisionQuery final : public ClearanceEvaluator {
   /// pair only until a bound proves it cannot come below the least value so far (its cutoff is
   /// required + value / scale, not the activation). Shares evaluate()'s per-waypoint bounds.
   /// Of tied pairs the first measured is kept. One witness Jacobian per call.
-  bool evaluate_row(const JointVector& q, double activation, double& value,
-                    JointVector& gradient) override;
+  bool evaluate_row(const JointVector& q, double activation, double& value, JointVector& gradient,
+                    int key) override;
 
   /// A CollisionQuery over the same scene for worker thread i ≥ 1 (created on first use, kept
   /// with its caches). Throws std::invalid_argument for i < 1.
