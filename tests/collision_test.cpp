@@ -1064,6 +1064,9 @@ TEST(Collision, SolverRowIsTheLeastScaledMarginOfTheReportedPairs) {
       ASSERT_TRUE(unkeyed.evaluate_row(q, activation, value_unkeyed, gradient_unkeyed, -1));
       EXPECT_NEAR(value_unkeyed, value, 1e-12);
       CollisionQuery fresh(scene);
+      // The final margin from the row's bounds at this q: a fresh query's minimum.
+      EXPECT_NEAR(cached.margin_at(q, k), fresh.min_margin(q, nullptr), 1e-12)
+          << "pass " << pass << " k " << k;
       std::vector<ClearanceWitness> all;
       ASSERT_TRUE(fresh.evaluate(q, activation, all));
       double truth = activation;

@@ -1010,6 +1010,8 @@ struct CollisionQuery::State {
   };
   std::vector<HookEntry> hook;
   std::vector<HookEntry> keyed;  // evaluate_row()'s entries by key
+  /// margin_at(): a keyed entry's bounds at exactly the queried q, for query() (null: none).
+  const std::vector<double>* query_bounds = nullptr;
   std::size_t hook_next = 0;
   double hook_activation = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> hook_bound;  // scratch
@@ -1382,6 +1384,18 @@ ClearanceEvaluator* CollisionQuery::worker(int i) {
   return workers_[k].get();
 }
 
+double CollisionQuery::margin_at(const JointVector& q, int key) {
+  State& s = *state_;
+  const auto u = static_cast<std::size_t>(key);
+  if (key >= 0 && u < s.keyed.size() && s.keyed[u].q == q &&
+      s.keyed[u].bound.size() == s.scene->pair_info.size()) {
+    s.query_bounds = &s.keyed[u].bound;
+  }
+  const CellClearance c = query(q);
+  s.query_bounds = nullptr;
+  return c.ok ? c.min_margin : -kInf;
+}
+
 double CollisionQuery::min_margin(const JointVector& q, ClearanceWitness* worst) {
   const CellClearance c = query(q);
   if (!c.ok) return -kInf;
@@ -1424,8 +1438,12 @@ CellClearance CollisionQuery::query(const JointVector& q) {
   // while a pair's lower bound is below the smallest upper bound so far.
   s.order.clear();
   for (int p = 0; p < static_cast<int>(s.scene->pair_info.size()); ++p) {
-    // The box gap and the last evaluation less the motion since: both lower bounds.
-    const double gap = std::max(s.pair_gap(p), s.cached_lower_bound(p));
+    // The box gap, the last evaluation less the motion since, margin_at's bound at this very
+    // q: all lower bounds.
+    double gap = std::max(s.pair_gap(p), s.cached_lower_bound(p));
+    if (s.query_bounds != nullptr) {
+      gap = std::max(gap, (*s.query_bounds)[static_cast<std::size_t>(p)]);
+    }
     s.order.push_back({gap - s.scene->pair_info[p].required, gap, p, 0.0});
   }
   std::sort(s.order.begin(), s.order.end(), [](const State::Order& x, const State::Order& y) {

@@ -667,7 +667,7 @@ std::vector<WaypointMargins> PathProblem::margins(const std::vector<JointVector>
         ClearanceEvaluator& c = *clr_eval_[static_cast<std::size_t>(t)];
         for (int k = b; k < e; ++k) {
           const auto u = static_cast<std::size_t>(k);
-          out[u].clearance = c.min_margin(q[u], nullptr);
+          out[u].clearance = c.margin_at(q[u], k);
         }
         return true;
       } catch (...) {

@@ -90,6 +90,14 @@ class ClearanceEvaluator {
   /// margin is violated. `worst`, when not null, receives the pair attaining it.
   virtual double min_margin(const JointVector& q, ClearanceWitness* worst) = 0;
 
+  /// min_margin(q, nullptr), where `key` names q as in evaluate_row (an implementation may start
+  /// from what it learnt there about q; the value never depends on it). The default asks
+  /// min_margin.
+  virtual double margin_at(const JointVector& q, int key) {
+    (void)key;
+    return min_margin(q, nullptr);
+  }
+
   /// True when every checked pair keeps its required margin at `q` (min_margin(q) >= 0), false
   /// when one does not or cannot be evaluated. An implementation may answer faster than
   /// min_margin (it need not find the minimum); the default asks min_margin.

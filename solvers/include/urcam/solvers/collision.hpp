@@ -292,6 +292,11 @@ class CollisionQuery final : public ClearanceEvaluator {
   /// a pair cannot be evaluated (so a caller can never read it as clear).
   double min_margin(const JointVector& q, ClearanceWitness* worst) override;
 
+  /// min_margin(q, nullptr) that, when evaluate_row's entry under `key` was recorded at exactly
+  /// q, takes its per-pair bounds as lower bounds too (the solver's final margins after its
+  /// last pass): the same value, fewer pairs measured.
+  double margin_at(const JointVector& q, int key) override;
+
   /// Whether every pair keeps its required margin at q: each pair only until a bound proves it
   /// farther than its margin (cutoff = required: bounding boxes, hull bounds, the traversals),
   /// stopping at the first that does not. The same verdict as min_margin(q) >= 0 (false when
