@@ -971,19 +971,31 @@ TEST(Collision, SegmentOfTheFullUr5CellIsCertifiedWithFewEvaluations) {
   EXPECT_LT(s.evaluations, 5000);
 }
 
-TEST(Collision, SolverHookReusesBoundsOnlyWhereTheyProveTheFreshAnswer) {
-  // evaluate() keeps per-waypoint bounds and skips pairs whose bound less the motion bound is
-  // still above the activation. Truth: a new CollisionQuery per call (nothing cached). An
-  // NLP-like sequence: 5 passes over 40 waypoints along a sweep, each pass perturbed by less.
+/// The solver-hook tests' sweep: it starts here, the tool pointing down.
+JointVector sweep_start() {
+  return (JointVector() << -0.3, -1.3, 1.5, -1.7, -1.5708, 0.0).finished();
+}
+
+/// A 15 × 120 mm cylinder tool, a table, a 5 mm margin and a 0.3 × 0.3 × 0.2 m box whose top is
+/// 15 mm below the tool's end at q0.
+CollisionSceneSpec box_under_sweep(const JointVector& q0) {
   CollisionSceneSpec spec;
   spec.tool.shapes = {tool_cylinder(0.015, 0.12)};
   spec.table_z = -0.05;
   spec.margin = 0.005;
-  spec.self_activation = 0.025;  // the link–link pairs stay in the active set as well
-  const JointVector q0 = (JointVector() << -0.3, -1.3, 1.5, -1.7, -1.5708, 0.0).finished();
   spec.part = box_mesh(Vector3(0.3, 0.3, 0.2));
   const Isometry3 X_BT = ur5().forward(q0);
   spec.X_BP = Eigen::Translation3d(X_BT.translation() - Vector3(0, 0, 0.12 + 0.1 + 0.015));
+  return spec;
+}
+
+TEST(Collision, SolverHookReusesBoundsOnlyWhereTheyProveTheFreshAnswer) {
+  // evaluate() keeps per-waypoint bounds and skips pairs whose bound less the motion bound is
+  // still above the activation. Truth: a new CollisionQuery per call (nothing cached). An
+  // NLP-like sequence: 5 passes over 40 waypoints along a sweep, each pass perturbed by less.
+  const JointVector q0 = sweep_start();
+  CollisionSceneSpec spec = box_under_sweep(q0);
+  spec.self_activation = 0.025;  // the link–link pairs stay in the active set as well
   const auto scene = CollisionScene::build(ur5(), spec);
   CollisionQuery cached(scene);
   std::mt19937_64 rng(12);
@@ -1028,15 +1040,8 @@ TEST(Collision, SolverRowIsTheLeastScaledMarginOfTheReportedPairs) {
   // by activation / (its activation − required) when that is smaller). Waypoints along a
   // sweep over a box part (the tool decides) and past a folding elbow (link pairs with their
   // 5 mm activation decide, scaled), 4 passes each perturbed by less, as the NLP asks.
-  CollisionSceneSpec spec;
-  spec.tool.shapes = {tool_cylinder(0.015, 0.12)};
-  spec.table_z = -0.05;
-  spec.margin = 0.005;
-  const JointVector q0 = (JointVector() << -0.3, -1.3, 1.5, -1.7, -1.5708, 0.0).finished();
-  spec.part = box_mesh(Vector3(0.3, 0.3, 0.2));
-  const Isometry3 X_BT = ur5().forward(q0);
-  spec.X_BP = Eigen::Translation3d(X_BT.translation() - Vector3(0, 0, 0.12 + 0.1 + 0.015));
-  const auto scene = CollisionScene::build(ur5(), spec);
+  const JointVector q0 = sweep_start();
+  const auto scene = CollisionScene::build(ur5(), box_under_sweep(q0));
   CollisionQuery cached(scene);
   CollisionQuery unkeyed(scene);
   std::mt19937_64 rng(21);

@@ -1081,6 +1081,22 @@ struct CollisionQuery::State {
     return hook[slot];
   }
 
+  /// evaluate()'s and evaluate_row()'s start: q set, the cache emptied when the activation
+  /// changed (its bounds are only reused for one), this call's entry (`fresh`: no bounds yet),
+  /// hook_bound reset.
+  HookEntry& begin_hook(const JointVector& q_new, double activation, bool& fresh, int key) {
+    set_q(q_new);
+    if (!(activation == hook_activation)) {
+      hook.clear();
+      keyed.clear();
+      hook_next = 0;
+      hook_activation = activation;
+    }
+    HookEntry& e = hook_entry(q_new, fresh, key);
+    hook_bound.assign(scene->pair_info.size(), -kInf);
+    return e;
+  }
+
   /// Configurations farther apart than this (rad, any joint) do not share a cache entry: the
   /// motion bound would be too large to skip anything.
   static constexpr double kHookRadius = 0.05;
@@ -1261,18 +1277,10 @@ CollisionQuery::~CollisionQuery() = default;
 bool CollisionQuery::evaluate(const JointVector& q, double activation,
                               std::vector<ClearanceWitness>& out) {
   State& s = *state_;
-  s.set_q(q);
-  if (!(activation == s.hook_activation)) {  // the bounds are only reused for one activation
-    s.hook.clear();
-    s.keyed.clear();
-    s.hook_next = 0;
-    s.hook_activation = activation;
-  }
   const int n_pairs = static_cast<int>(s.scene->pair_info.size());
   bool fresh = false;
-  State::HookEntry& entry = s.hook_entry(q, fresh);
+  State::HookEntry& entry = s.begin_hook(q, activation, fresh, -1);
   const JointVector dq = q - entry.q;
-  s.hook_bound.assign(static_cast<std::size_t>(n_pairs), -kInf);
   bool all_ok = true;
   int evaluations = 0;
   for (int p = 0; p < n_pairs; ++p) {
@@ -1306,18 +1314,10 @@ bool CollisionQuery::evaluate(const JointVector& q, double activation,
 bool CollisionQuery::evaluate_row(const JointVector& q, double activation, double& value,
                                   JointVector& gradient, int key) {
   State& s = *state_;
-  s.set_q(q);
-  if (!(activation == s.hook_activation)) {
-    s.hook.clear();
-    s.keyed.clear();
-    s.hook_next = 0;
-    s.hook_activation = activation;
-  }
   const int n_pairs = static_cast<int>(s.scene->pair_info.size());
   bool fresh = false;
-  State::HookEntry& entry = s.hook_entry(q, fresh, key);
+  State::HookEntry& entry = s.begin_hook(q, activation, fresh, key);
   const JointVector dq = q - entry.q;
-  s.hook_bound.assign(static_cast<std::size_t>(n_pairs), -kInf);
   value = activation;
   gradient.setZero();
   bool all_ok = true;
