@@ -48,7 +48,7 @@ target_compile_features(urcam_core PUBLIC cxx_std_20)
 target_include_directories(urcam_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(urcam_core PUBLIC Eigen3::Eigen)
+target_link_libraries(urcam_core PUBLIC Eigen3::Eigen Threads::Threads)
 
 # OpenCV for the image path source. Debian's lean packages (libopencv-imgproc-dev,
 # libopencv-imgcodecs-dev) ship no OpenCVConfig.cmake, so the libraries are found directly; the

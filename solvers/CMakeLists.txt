@@ -36,7 +36,7 @@ target_include_directories(urcam_solvers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(urcam_solvers PUBLIC Eigen3::Eigen urcam::core PRIVATE PkgConfig::IPOPT NLopt::nlopt fcl
-  PkgConfig::QHULL nlohmann_json::nlohmann_json Threads::Threads)
+  PkgConfig::QHULL nlohmann_json::nlohmann_json)
 urcam_set_warnings(urcam_solvers)
 
 install(TARGETS urcam_solvers EXPORT urcamTargets

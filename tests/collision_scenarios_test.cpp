@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "test_support.hpp"
+#include "urcam/core/branch_choice.hpp"
 #include "urcam/core/mesh.hpp"
 #include "urcam/core/path_poses.hpp"
 #include "urcam/core/pose.hpp"
@@ -296,6 +297,25 @@ TEST(CollisionScenarios, ClearanceThreadsChangeNeitherTheSolutionNorItsDetermini
     std::printf("%d threads: %d iterations (1 thread: %d), max |q - q(1 thread)| = %.3g rad\n",
                 threads, r.statistics.iterations, one.statistics.iterations, dq);
     EXPECT_LT(dq, 1e-7) << threads;
+  }
+  // Stage 1 on 1 and 3 threads: the same candidates and choice, bit for bit (its clearance
+  // answers are yes/no and exact). The wall makes it query whole waypoints (lazy passes).
+  for (double free_z : {kPi, 0.0}) {
+    std::vector<urcam::BranchChoiceResult> stage1;
+    for (int threads : {1, 3}) {
+      CollisionQuery query(scene);
+      PathSolveOptions o = wall_options(&query, free_z);
+      o.stage1.clearance_threads = threads;
+      stage1.push_back(urcam::choose_branches(ur5(), targets, o.stage1));
+    }
+    EXPECT_EQ(stage1[0].status, stage1[1].status) << free_z;
+    EXPECT_EQ(stage1[0].failed_index, stage1[1].failed_index) << free_z;
+    EXPECT_EQ(stage1[0].message, stage1[1].message) << free_z;
+    EXPECT_EQ(stage1[0].candidate_counts, stage1[1].candidate_counts) << free_z;
+    ASSERT_EQ(stage1[0].q.size(), stage1[1].q.size());
+    for (std::size_t k = 0; k < stage1[0].q.size(); ++k) {
+      EXPECT_TRUE(stage1[0].q[k] == stage1[1].q[k]) << free_z << " " << k;
+    }
   }
   const PathSolveResult a = solve(2);
   const PathSolveResult b = solve(2);

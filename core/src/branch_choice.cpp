@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "urcam/core/parallel.hpp"
 #include "urcam/core/pose.hpp"
 #include "urcam/core/ur_kinematics.hpp"
 
@@ -82,6 +83,9 @@ void validate(const BranchChoiceOptions& o, std::size_t n) {
     misuse("free_z_weight >= 0", num(o.free_z_weight));
   }
   if (o.q_start && !o.q_start->allFinite()) misuse("a finite q_start", vec_text(*o.q_start));
+  if (o.clearance_threads < 1 || o.clearance_threads > 64) {
+    misuse("clearance_threads in [1, 64]", std::to_string(o.clearance_threads));
+  }
   const Matrix3 R = o.X_FT.linear();
   if (!o.X_FT.matrix().allFinite() ||
       (R.transpose() * R - Matrix3::Identity()).cwiseAbs().maxCoeff() > 1e-9 ||
@@ -120,6 +124,59 @@ struct ClearanceKnown {
     v.insert(std::lower_bound(v.begin(), v.end(), id), id);
   }
 };
+
+/// Asks the clearance hook, on `o.clearance_threads` blocks of waypoints, about every IK
+/// candidate of the waypoints `query(k)` selects that `known` has no answer for yet: the
+/// queries build_rung would make in kQuery mode, for the same configurations (the first
+/// variant inside the limits of each IK solution), made beforehand so that they run in
+/// parallel and build_rung only reads `known`. The answers are exact, so they do not depend on
+/// which evaluator gives them.
+template <typename Query>
+void prefill_clearance(const RobotModel& model, const std::vector<Isometry3>& targets,
+                       const std::vector<double>& angles, const BranchChoiceOptions& o,
+                       std::vector<ClearanceKnown>& known, Query&& query) {
+  const JointPositionLimits& limits = model.limits().position;
+  std::vector<ClearanceEvaluator*> eval = {o.clearance};
+  for (int t = 1; t < o.clearance_threads; ++t) {
+    ClearanceEvaluator* w = o.clearance->worker(t);
+    if (w == nullptr) break;
+    eval.push_back(w);
+  }
+  const int n = static_cast<int>(targets.size());
+  auto block = [&](int t, int b, int e) noexcept {
+    try {
+      ClearanceEvaluator& c = *eval[static_cast<std::size_t>(t)];
+      std::vector<JointVector> variants;
+      for (int k = b; k < e; ++k) {
+        const auto u = static_cast<std::size_t>(k);
+        if (!query(u)) continue;
+        ClearanceKnown& kk = known[u];
+        for (std::size_t s = 0; s < angles.size(); ++s) {
+          Isometry3 X = targets[u];
+          if (angles[s] != 0.0) X.rotate(Eigen::AngleAxisd(angles[s], Vector3::UnitZ()));
+          const IkSolutions ik = model.inverse_tcp(X, o.X_FT);
+          if (!ik.ok()) continue;
+          for (int i = 0; i < ik.count; ++i) {
+            const auto id = static_cast<std::uint16_t>(s * IkSolutions::kMaxSolutions +
+                                                       static_cast<std::size_t>(i));
+            if (ClearanceKnown::has(kk.clear, id) || ClearanceKnown::has(kk.colliding, id)) {
+              continue;
+            }
+            variants.clear();
+            if (expand_into_limits(ik.q[static_cast<std::size_t>(i)], limits, variants) == 0) {
+              continue;
+            }
+            ClearanceKnown::add(c.is_clear(variants.front()) ? kk.clear : kk.colliding, id);
+          }
+        }
+      }
+      return true;
+    } catch (...) {
+      return false;  // build_rung asks what is missing
+    }
+  };
+  (void)detail::run_blocks(static_cast<int>(eval.size()), n, block);
+}
 
 /// How build_rung treats the clearance hook.
 enum class ClearanceMode {
@@ -169,8 +226,9 @@ void build_rung(const RobotModel& model, const Isometry3& X_BT, const std::vecto
         // clearance query decides for all of them.
         // is_clear prunes each pair at its margin and stops at the first miss: a fraction of
         // min_margin's cost (the fillet weld's stage 1: 3.5 s of its 4.3 s in min_margin).
-        // (Known-colliding ones are asked again: the failure message names the best miss.)
-        if (!o.clearance->is_clear(rung.q[first])) {
+        // Known-colliding ones are not asked again (prefill_clearance asked them all, on the
+        // clearance threads); they still go to rejected_q for the failure message.
+        if (ClearanceKnown::has(known->colliding, id) || !o.clearance->is_clear(rung.q[first])) {
           rejected += added;
           rung.rejected_q.push_back(rung.q[first]);
           if (!ClearanceKnown::has(known->colliding, id)) ClearanceKnown::add(known->colliding, id);
@@ -498,6 +556,8 @@ BranchChoiceResult choose_branches(const RobotModel& model,
   std::vector<ClearanceKnown> known(n);
   std::vector<std::uint16_t> ids;
   for (int pass = 0; pass < kLazyPasses; ++pass) {
+    prefill_clearance(model, X_BT_targets, angles, options, known,
+                      [&](std::size_t k) { return known[k].query_all; });
     BranchChoiceResult r =
         run_dp(model, X_BT_targets, options, angles, ClearanceMode::kKnown, &known, &ids);
     if (!r.ok()) break;
@@ -515,6 +575,7 @@ BranchChoiceResult choose_branches(const RobotModel& model,
     }
     if (all_clear) return r;
   }
+  prefill_clearance(model, X_BT_targets, angles, options, known, [](std::size_t) { return true; });
   return run_dp(model, X_BT_targets, options, angles, ClearanceMode::kQuery, &known, nullptr);
 }
 

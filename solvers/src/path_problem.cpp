@@ -14,7 +14,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "parallel.hpp"
+#include "urcam/core/parallel.hpp"
 
 namespace urcam::solvers {
 namespace {
@@ -358,7 +358,7 @@ bool PathProblem::update_clearance(const double* x) {
       return false;
     }
   };
-  clr_ok_ = detail::run_blocks(static_cast<int>(clr_eval_.size()), n_, rows);
+  clr_ok_ = urcam::detail::run_blocks(static_cast<int>(clr_eval_.size()), n_, rows);
   clr_valid_ = true;
   return clr_ok_;
 }
@@ -674,8 +674,8 @@ std::vector<WaypointMargins> PathProblem::margins(const std::vector<JointVector>
         return false;
       }
     };
-    if (!detail::run_blocks(static_cast<int>(clr_eval_.size()), static_cast<int>(q.size()),
-                            block)) {
+    if (!urcam::detail::run_blocks(static_cast<int>(clr_eval_.size()), static_cast<int>(q.size()),
+                                   block)) {
       throw std::runtime_error("PathProblem::margins: a clearance query failed");
     }
   }

@@ -88,6 +88,11 @@ struct BranchChoiceOptions {
   /// the same as querying every candidate; the cost is about one query per waypoint when the
   /// cheapest path is mostly clear, at most one per candidate.
   ClearanceEvaluator* clearance = nullptr;
+  /// Threads (≥ 1, ≤ 64) asking `clearance` about the candidates of the waypoints a pass
+  /// queries (contiguous blocks of waypoints, block t with `clearance->worker(t)`; 1, or an
+  /// evaluator without workers: the calling thread alone). The answers are exact, so the result
+  /// is the same for every count. Default 2.
+  int clearance_threads = 2;
 };
 
 /// Result of `choose_branches`. Never partial: on failure `q` and `free_z` are empty.

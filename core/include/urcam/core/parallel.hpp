@@ -1,11 +1,13 @@
 #pragma once
-// Splitting a loop over contiguous blocks of items between threads (internal).
+/// @file
+/// Splitting a loop over contiguous blocks of items between threads: the clearance queries of
+/// stage 1 and of the path NLP, each block with an evaluator of its own (no shared state).
 
 #include <algorithm>
 #include <array>
 #include <thread>
 
-namespace urcam::solvers::detail {
+namespace urcam::detail {
 
 /// Most threads run_blocks starts.
 inline constexpr int kMaxBlocks = 64;
@@ -18,9 +20,7 @@ inline constexpr int kMaxBlocks = 64;
 template <typename F>
 bool run_blocks(int threads, int n, F&& f) {
   threads = std::clamp(threads, 1, std::clamp(n, 1, kMaxBlocks));
-  auto begin = [&](int t) {
-    return static_cast<int>(static_cast<long long>(n) * t / threads);
-  };
+  auto begin = [&](int t) { return static_cast<int>(static_cast<long long>(n) * t / threads); };
   if (threads == 1) return f(0, 0, n);
   std::array<std::thread, kMaxBlocks> pool;
   std::array<bool, kMaxBlocks> ok{};
@@ -46,4 +46,4 @@ bool run_blocks(int threads, int n, F&& f) {
   return all;
 }
 
-}  // namespace urcam::solvers::detail
+}  // namespace urcam::detail
