@@ -1331,10 +1331,7 @@ bool CollisionQuery::evaluate_row(const JointVector& q, double activation, doubl
     const auto k = static_cast<std::size_t>(p);
     const CollisionPairInfo& pi = s.scene->pair_info[k];
     const double act = std::min(activation, pi.activation_cap);
-    ClearanceWitness shape;  // only what clearance_row_scale reads
-    shape.required = pi.required;
-    shape.activation = act;
-    const double scale = clearance_row_scale(shape, activation);
+    const double scale = clearance_row_scale(pi.required, act, activation);
     // The pair enters below `value` only closer than this (m).
     const double cut = std::min(act, pi.required + value / scale);
     if (!fresh) {
@@ -1375,9 +1372,10 @@ bool CollisionQuery::evaluate_row(const JointVector& q, double activation, doubl
 }
 
 ClearanceEvaluator* CollisionQuery::worker(int i) {
-  if (i < 1)
+  if (i < 1) {
     throw std::invalid_argument("CollisionQuery::worker: expected i >= 1, got " +
                                 std::to_string(i));
+  }
   const auto k = static_cast<std::size_t>(i - 1);
   if (workers_.size() <= k) workers_.resize(k + 1);
   if (!workers_[k]) workers_[k] = std::make_unique<CollisionQuery>(scene_);

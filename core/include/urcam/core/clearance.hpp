@@ -38,10 +38,16 @@ struct ClearanceWitness {
 /// of witness `w` at row activation `activation` (m): 1, or activation / (w.activation −
 /// w.required) for a pair reported only below a smaller activation, so that such a pair enters
 /// the row at the row's no-witness value (continuous) and is still 0 at contact.
-[[nodiscard]] inline double clearance_row_scale(const ClearanceWitness& w, double activation) {
-  return w.activation > w.required && w.activation < activation
-             ? activation / (w.activation - w.required)
+[[nodiscard]] inline double clearance_row_scale(double required, double pair_activation,
+                                                double activation) {
+  return pair_activation > required && pair_activation < activation
+             ? activation / (pair_activation - required)
              : 1.0;
+}
+
+/// clearance_row_scale for witness `w` (its `required` and `activation`).
+[[nodiscard]] inline double clearance_row_scale(const ClearanceWitness& w, double activation) {
+  return clearance_row_scale(w.required, w.activation, activation);
 }
 
 /// Clearance queries at one joint configuration. Implementations keep mutable query state
