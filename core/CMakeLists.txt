@@ -21,6 +21,7 @@ add_library(urcam_core
   src/image_path_skeleton.cpp
   src/retime.cpp
   src/retime_spline.cpp
+  src/retime_speed_spline.cpp
   src/mesh_stl.cpp
   src/mesh_build.cpp
   src/surface_topology.cpp src/surface_geodesic.cpp src/surface_plane.cpp src/surface_path.cpp src/surface_seam.cpp src/path_poses.cpp

@@ -18,6 +18,7 @@ add_library(urcam_solvers
   src/derivative_check.cpp
   src/ipopt_solver.cpp
   src/retime_jerk.cpp
+  src/retime_jerk_problem.cpp
   src/nlopt_solver.cpp
   src/plan.cpp
   src/bench.cpp

@@ -70,36 +70,40 @@ RetimeOptions limits(std::size_t n, double jmax) {
 }
 
 TEST(RetimeJerk, DerivativesMatchFiniteDifferences) {
-  const Trajectory path = wave_path();
-  RetimeOptions o = limits(40, 50.0);
-  const RetimeResult warm = retime(path, o);
-  ASSERT_TRUE(warm.ok()) << warm.message;
-  solvers::JerkRetimeProblem problem(retime_path_spline(path, o.knots), o, warm.grid_b, 0.02);
-  // A point strictly inside the bounds, with random multipliers for the Hessian.
-  std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> uni(0.3, 0.9);
-  Eigen::VectorXd x(problem.num_variables());
-  for (int i = 0; i < x.size(); ++i) {
-    x[i] =
-        (i == 0 || i + 1 == x.size()) ? 0.0 : uni(rng) * warm.grid_b[static_cast<std::size_t>(i)];
+  // Rest to rest (b fixed at 0 at both ends) and with boundary speeds (the rows at s = 0 and
+  // s = 1 then exist and the end spans start from b > 0).
+  for (const double end_speed : {0.0, 0.05}) {
+    SCOPED_TRACE(end_speed);
+    const Trajectory path = wave_path();
+    RetimeOptions o = limits(40, 50.0);
+    o.start_path_speed = end_speed;
+    o.end_path_speed = end_speed;
+    const RetimeResult warm = retime(path, o);
+    ASSERT_TRUE(warm.ok()) << warm.message;
+    solvers::JerkSplineProblem problem(retime_path_spline(path, o.knots), o, warm.grid_b, 12, 4,
+                                       0.02);
+    ASSERT_EQ(problem.num_variables(), 12);
+    // Velocity, acceleration and jerk rows of all six joints at every check point.
+    EXPECT_EQ(problem.acceleration_rows(), 6 * problem.velocity_rows());
+    EXPECT_EQ(problem.jerk_rows(), problem.acceleration_rows());
+    // A point strictly inside the bounds, with random multipliers for the Hessian.
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> uni(0.3, 0.9);
+    Eigen::VectorXd x = problem.initial_point();
+    for (int i = 1; i + 1 < x.size(); ++i) x[i] *= uni(rng) / 0.6;
+    solvers::DerivativeCheckOptions dc;
+    std::uniform_real_distribution<double> lam(-1.0, 1.0);
+    dc.lambda.resize(problem.num_constraints());
+    for (int i = 0; i < dc.lambda.size(); ++i) dc.lambda[i] = lam(rng);
+    dc.objective_factor = 0.7;
+    const solvers::DerivativeCheckResult r = solvers::check_derivatives(problem, x, dc);
+    ASSERT_TRUE(r.evaluated) << r.message;
+    std::printf("FD errors (end speed %g): gradient %.3g, Jacobian %.3g, Hessian %.3g\n", end_speed,
+                r.gradient.error, r.jacobian.error, r.hessian.error);
+    EXPECT_LT(r.gradient.error, 1e-6);
+    EXPECT_LT(r.jacobian.error, 1e-6);
+    EXPECT_LT(r.hessian.error, 1e-5);
   }
-  // The ends are fixed at 0 (rest): difference only the inner variables by keeping them > 0;
-  // central differences at a zero end would leave the domain, so shift the ends slightly.
-  x[0] = 1e-3 * x[1];
-  x[x.size() - 1] = 1e-3 * x[x.size() - 2];
-  solvers::DerivativeCheckOptions dc;
-  std::uniform_real_distribution<double> lam(-1.0, 1.0);
-  dc.lambda.resize(problem.num_constraints());
-  for (int i = 0; i < dc.lambda.size(); ++i) dc.lambda[i] = lam(rng);
-  dc.objective_factor = 0.7;
-  const solvers::DerivativeCheckResult r = solvers::check_derivatives(problem, x, dc);
-  ASSERT_TRUE(r.evaluated) << r.message;
-  std::printf("FD errors: gradient %.3g, Jacobian %.3g, Hessian %.3g\n", r.gradient.error,
-              r.jacobian.error, r.hessian.error);
-  // Central differences of 1 / sqrt(b) near the small end values carry ~1e-6 truncation.
-  EXPECT_LT(r.gradient.error, 1e-5);
-  EXPECT_LT(r.jacobian.error, 1e-6);
-  EXPECT_LT(r.hessian.error, 1e-5);
 }
 
 TEST(RetimeJerk, AnchorHoldsJerkAt1kHz) {
@@ -117,17 +121,23 @@ TEST(RetimeJerk, AnchorHoldsJerkAt1kHz) {
   ASSERT_TRUE(r.ok()) << r.timing.message;
   const RetimeStats& s = r.timing.stats;
   std::printf(
-      "jerk %g: duration %.6f s (no jerk limit %.6f s), %d rows, %d Ipopt iterations, %.1f ms; "
-      "1 kHz v %.6f a %.6f j %.6f (unlimited: j %.3f), scaled %d\n",
-      kJmax, s.duration, r.warm_start_duration, r.constraint_rows, r.iterations,
-      1e3 * r.solve_seconds, s.max_velocity_ratio_1khz, s.max_acceleration_ratio_1khz,
-      s.max_jerk_ratio_1khz, plain.stats.max_jerk_ratio_1khz, r.scaled_passes);
+      "jerk %g: duration %.6f s (no jerk limit %.6f s), M %d, %d of %d rows, %d rounds, %d Ipopt "
+      "iterations, %.1f ms; 1 kHz v %.6f a %.6f j %.6f (unlimited: j %.3f), scaled %d (%.6f)\n",
+      kJmax, s.duration, r.warm_start_duration, r.control_points, r.constraint_rows,
+      r.candidate_rows, r.rounds, r.iterations, 1e3 * r.solve_seconds, s.max_velocity_ratio_1khz,
+      s.max_acceleration_ratio_1khz, s.max_jerk_ratio_1khz, plain.stats.max_jerk_ratio_1khz,
+      r.scaled_passes, r.profile_scale);
   EXPECT_GE(s.duration, r.warm_start_duration);
-  EXPECT_LT(s.duration, 2.0 * r.warm_start_duration);
-  // Not longer than the solve to 1e-6 with midpoint rows in every interval (6.4977 s).
-  EXPECT_LE(s.duration, 6.4978);
-  // Without the inner midpoint rows: 42 728 instead of 56 894 rows (each a KKT row).
-  EXPECT_LT(r.constraint_rows, 45000);
+  // The smooth profile (M = 20) is 20 % above the time-optimal law without jerk limits; the
+  // grid formulation before it needed 6.453 s (a uniform 2.29x slow-down of its answer).
+  EXPECT_EQ(r.control_points, 20);
+  EXPECT_LT(s.duration, 1.21 * r.warm_start_duration);
+  EXPECT_NEAR(s.duration, 4.4573, 0.002);
+  // One Ipopt solve on the screened rows (a third of the candidates).
+  EXPECT_EQ(r.rounds, 1);
+  EXPECT_LT(r.constraint_rows, r.candidate_rows / 2);
+  EXPECT_LE(r.scaled_passes, 1);
+  EXPECT_GT(r.profile_scale, 0.99);
   EXPECT_LE(s.max_velocity_ratio_1khz, 1.0 + 1e-6);
   EXPECT_LE(s.max_acceleration_ratio_1khz, 1.0 + 1e-3);
   EXPECT_LE(s.max_jerk_ratio_1khz, 1.0 + 1e-3);
@@ -145,12 +155,16 @@ TEST(RetimeJerk, NeverChangesTheBoundarySpeedsAskedFor) {
   RetimeOptions o = limits(200, 5.0);
   const solvers::JerkRetimeResult rest = solvers::retime_with_jerk(wave_path(), o);
   ASSERT_TRUE(rest.ok()) << rest.timing.message;
-  EXPECT_GT(rest.scaled_passes, 0);  // the case needs the scaling
+  std::printf("rest: %.6f s, %d rounds, %d iterations, scaled %d\n", rest.timing.stats.duration,
+              rest.rounds, rest.iterations, rest.scaled_passes);
   EXPECT_EQ(rest.timing.grid_b.front(), 0.0);
   EXPECT_EQ(rest.timing.grid_b.back(), 0.0);
   o.start_path_speed = 0.04;
   o.end_path_speed = 0.03;
   const solvers::JerkRetimeResult r = solvers::retime_with_jerk(wave_path(), o);
+  std::printf("moving ends: %s %.6f s, %d rounds, %d iterations, scaled %d (%g): %s\n",
+              to_string(r.timing.status), r.timing.stats.duration, r.rounds, r.iterations,
+              r.scaled_passes, r.profile_scale, r.timing.message.c_str());
   if (r.ok()) {
     EXPECT_DOUBLE_EQ(r.timing.grid_b.front(), 0.04 * 0.04);
     EXPECT_DOUBLE_EQ(r.timing.grid_b.back(), 0.03 * 0.03);

@@ -3,6 +3,8 @@
 // docs/retime.md for the method and the guarantee.
 #include "urcam/core/retime.hpp"
 
+#include "retime_internal.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -11,6 +13,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -1004,8 +1007,200 @@ std::vector<double> make_knots(const std::vector<JointVector>& q, KnotSpacing sp
   return knots;
 }
 
+/// Where a time law is at time t: s, sdot, sddot.
+struct LawState {
+  double s = 0.0;
+  double sd = 0.0;
+  double sdd = 0.0;
+};
+
+/// What both time laws share once their duration is known: the waypoint times, the 1 kHz check
+/// (velocity, acceleration, TCP speed and shortfalls, jerk) and the resampled rows. `time_at(s)`
+/// gives t at s; `state_at(t)` the law's state for non-decreasing t until `rewind()`.
+template <class TimeAt, class StateAt, class Rewind>
+void finish_timing(const Trajectory& path, const RetimeOptions& o, const JointSpline& spline,
+                   const std::vector<double>& knots, const std::vector<std::size_t>& point_of,
+                   double duration, const TimeAt& time_at, const StateAt& state_at,
+                   const Rewind& rewind, RetimeResult& result) {
+  const std::size_t nw = path.waypoints.size();
+  result.trajectory = path;
+  for (std::size_t k = 0; k < nw; ++k) {
+    result.trajectory.waypoints[k].t = time_at(knots[point_of[k]]);
+  }
+
+  JointVector qs, dqs, ddqs;
+  ChainWorkspace ws;
+  Matrix6 J;
+  std::size_t piece = 0;
+  const auto samples_1khz = static_cast<std::size_t>(std::floor(duration / 1e-3));
+  double v1k = 0.0, a1k = 0.0, tcp1k = 0.0, j1k = 0.0;
+  JointArray prev_acc = JointArray::Zero();
+  double prev_time = 0.0;
+  // Process segments: the segment into waypoint k + 1 when its process flag is set; all segments
+  // when no waypoint carries the flag.
+  std::vector<char> process_segment(nw - 1, 1);
+  if (std::any_of(path.waypoints.begin(), path.waypoints.end(),
+                  [](const Waypoint& w) { return w.process.has_value(); })) {
+    for (std::size_t k = 0; k + 1 < nw; ++k) {
+      process_segment[k] = path.waypoints[k + 1].process.value_or(false) ? 1 : 0;
+    }
+  }
+  std::size_t last_short = std::numeric_limits<std::size_t>::max() - 1;
+  for (std::size_t k = 0; k <= samples_1khz + 1; ++k) {
+    const double time = k <= samples_1khz ? static_cast<double>(k) * 1e-3 : duration;
+    const LawState st = state_at(time);
+    const double sd = st.sd;
+    const double a = st.sdd;
+    piece = spline.piece(st.s, piece);
+    spline.evaluate_on(piece, st.s, qs, dqs, ddqs);
+    // All joints at once (the maxima do not depend on the joint order).
+    v1k = std::max(v1k, ((dqs.array() * sd).abs() / o.max_velocity.array()).maxCoeff());
+    const JointArray acc = dqs.array() * a + ddqs.array() * sd * sd;
+    a1k = std::max(a1k, (acc.abs() / o.max_acceleration.array()).maxCoeff());
+    if (o.max_jerk && k > 0 && time > prev_time) {
+      const JointArray jr = (acc - prev_acc).abs() / (time - prev_time) / o.max_jerk->array();
+      j1k = std::max(j1k, jr.maxCoeff());
+    }
+    prev_acc = acc;
+    prev_time = time;
+    if (o.max_tcp_speed) {
+      o.robot->chain().jacobian(qs, ws, J);
+      const Vector3 v = J.topRows<3>() * dqs;
+      const Vector3 w = J.bottomRows<3>() * dqs;
+      const Vector3 r = ws.X_BT.linear() * o.tcp.head<3>();
+      const double cap =
+          o.segment_tcp_speed.empty() ? *o.max_tcp_speed : o.segment_tcp_speed[piece];
+      const double ratio = (v + w.cross(r)).norm() * sd / cap;
+      tcp1k = std::max(tcp1k, ratio);
+      // Segment `piece` runs from waypoint piece to piece + 1 (no merged points).
+      if (process_segment[piece] && ratio < 1.0 - o.process_speed_tolerance) {
+        const double speed = ratio * cap;
+        std::vector<SpeedShortfall>& out = result.speed_shortfalls;
+        // Contiguous samples, or a range sharing a waypoint with the last one (the dips of
+        // ~1e-5 that the grid's chattering leaves next to a limited stretch), extend it.
+        if (!out.empty() && (last_short + 1 == k || out.back().last_waypoint >= piece)) {
+          SpeedShortfall& f = out.back();
+          f.last_waypoint = std::max(f.last_waypoint, piece + 1);
+          f.end_time = time;
+          f.min_speed = std::min(f.min_speed, speed);
+        } else {
+          out.push_back({piece, piece + 1, time, time, speed});
+        }
+        last_short = k;
+      }
+    }
+  }
+  result.stats.max_velocity_ratio_1khz = v1k;
+  result.stats.max_acceleration_ratio_1khz = a1k;
+  result.stats.max_tcp_speed_ratio_1khz = tcp1k;
+  result.stats.max_jerk_ratio_1khz = j1k;
+
+  if (o.sample_period > 0.0) {
+    if (duration / o.sample_period > kMaxSamples) {
+      result = invalid("sample_period: " + number_text(o.sample_period) + " s gives more than " +
+                       number_text(kMaxSamples) + " samples");
+      return;
+    }
+    rewind();
+    piece = 0;
+    const auto count = static_cast<std::size_t>(std::floor(duration / o.sample_period));
+    result.samples.waypoints.reserve(count + 2);
+    for (std::size_t k = 0; k <= count + 1; ++k) {
+      double time = static_cast<double>(k) * o.sample_period;
+      if (k == count + 1 && duration - static_cast<double>(count) * o.sample_period <= 1e-12) {
+        break;
+      }
+      // The last row stays on the period grid (a controller streams set-points every period):
+      // the first multiple at or after the end, where the robot has arrived and rests.
+      const LawState st = state_at(std::min(time, duration));
+      piece = spline.piece(st.s, piece);
+      spline.evaluate_on(piece, st.s, qs, dqs, ddqs);
+      Waypoint w;
+      w.move = MoveType::kServoJ;
+      w.q = qs;
+      w.t = time;
+      result.samples.waypoints.push_back(std::move(w));
+    }
+  }
+  result.status = RetimeStatus::kOk;
+}
+
+/// The smooth law of a SpeedSpline (retime_with_speed_spline), after the shared validation.
+RetimeResult time_speed_spline(const Trajectory& path, const RetimeOptions& o,
+                               const JointSpline& spline, const std::vector<double>& knots,
+                               const std::vector<std::size_t>& point_of, const SpeedSpline& b) {
+  const std::vector<double>& c = b.control();
+  for (const auto& [name, end, speed] :
+       {std::tuple{"start_path_speed", c.front(), o.start_path_speed},
+        std::tuple{"end_path_speed", c.back(), o.end_path_speed}}) {
+    // The ends are the caller's boundary speeds, to rounding.
+    if (std::abs(end - speed * speed) > 1e-12 * std::max(1.0, speed * speed)) {
+      std::string m = "profile: b at the ";
+      m.append(name[0] == 's' ? "start" : "end").append(" is ").append(number_text(end));
+      m.append(", expected ").append(name).append("^2 = ").append(number_text(speed * speed));
+      return invalid(m);
+    }
+  }
+  RetimeResult result;
+  result.stats.waypoints = path.waypoints.size();
+  result.stats.grid_intervals = o.grid_intervals;
+  detail::SpeedClock clock(b);
+  const double duration = clock.duration();
+  if (!std::isfinite(duration)) {
+    result.status = RetimeStatus::kInfeasible;
+    result.message = "the path speed is zero inside the path";
+    return result;
+  }
+  result.stats.duration = duration;
+  // Dense check of velocity and acceleration (10 points per piece of the clock, both ends
+  // included): the smooth law has no closed-form bound, the 1 kHz samples add to it below.
+  JointVector q, dq, ddq;
+  double vr = 0.0;
+  double ar = 0.0;
+  std::size_t piece = 0;
+  const std::size_t pieces = clock.pieces();
+  constexpr int kDense = 10;
+  for (std::size_t j = 0; j < pieces; ++j) {
+    for (int k = 0; k < kDense; ++k) {
+      const double s =
+          (static_cast<double>(j) + static_cast<double>(k) / kDense) / static_cast<double>(pieces);
+      double bv = 0.0, db = 0.0, ddb = 0.0;
+      b.evaluate(s, bv, db, ddb);
+      piece = spline.piece(s, piece);
+      spline.evaluate_on(piece, s, q, dq, ddq);
+      vr = std::max(vr, (dq.array().abs() * std::sqrt(bv) / o.max_velocity.array()).maxCoeff());
+      const JointArray acc = ddq.array() * bv + dq.array() * (0.5 * db);
+      ar = std::max(ar, (acc.abs() / o.max_acceleration.array()).maxCoeff());
+    }
+  }
+  const std::size_t n = o.grid_intervals;
+  result.grid_s.resize(n + 1);
+  result.grid_b.resize(n + 1);
+  for (std::size_t i = 0; i <= n; ++i) {
+    const double s = i == n ? 1.0 : static_cast<double>(i) / static_cast<double>(n);
+    double db = 0.0, ddb = 0.0;
+    result.grid_s[i] = s;
+    b.evaluate(s, result.grid_b[i], db, ddb);
+  }
+  result.grid_b.front() = c.front();
+  result.grid_b.back() = c.back();
+  const auto time_at = [&clock](double s) { return clock.time_at(s); };
+  const auto state_at = [&clock, &b](double time) {
+    const double s = clock.s_at(time);
+    double bv = 0.0, db = 0.0, ddb = 0.0;
+    b.evaluate(s, bv, db, ddb);
+    return LawState{s, std::sqrt(std::max(bv, 0.0)), 0.5 * db};
+  };
+  finish_timing(
+      path, o, spline, knots, point_of, duration, time_at, state_at, [&clock] { clock.rewind(); },
+      result);
+  result.stats.max_velocity_ratio = std::max(vr, result.stats.max_velocity_ratio_1khz);
+  result.stats.max_acceleration_ratio = std::max(ar, result.stats.max_acceleration_ratio_1khz);
+  return result;
+}
+
 RetimeResult retime_impl(const Trajectory& path, const RetimeOptions& o,
-                         const std::vector<double>* profile) {
+                         const std::vector<double>* profile, const SpeedSpline* smooth) {
   // ---- validate
   if (std::string m = check_limits("max_velocity", o.max_velocity); !m.empty()) return invalid(m);
   if (std::string m = check_limits("max_acceleration", o.max_acceleration); !m.empty()) {
@@ -1111,6 +1306,8 @@ RetimeResult retime_impl(const Trajectory& path, const RetimeOptions& o,
     }
   }
 
+  if (smooth != nullptr) return time_speed_spline(path, o, spline, knots, point_of, *smooth);
+
   // ---- solve, check, tighten
   Retimer rt(spline, o);
   if (o.max_tcp_speed) rt.set_tcp_offset(o.tcp.head<3>());
@@ -1197,18 +1394,9 @@ RetimeResult retime_impl(const Trajectory& path, const RetimeOptions& o,
     const double a = (b[i + 1] - b[i]) / (2.0 * ds);
     return t[i] + time_in_interval(b[i], a, std::max(s - rt.grid_s(i), 0.0));
   };
-  result.trajectory = path;
-  for (std::size_t k = 0; k < nw; ++k) {
-    result.trajectory.waypoints[k].t = time_at(knots[point_of[k]]);
-  }
-
-  // ---- 1 kHz check (and the resampled rows): t -> s with constant sddot per interval.
-  JointVector qs, dqs, ddqs;
-  ChainWorkspace ws;
-  Matrix6 J;
+  // t -> s with constant sddot per interval (the 1 kHz check and the resampled rows).
   std::size_t i = 0;
-  std::size_t piece = 0;
-  const auto state_at = [&](double time, double& s_out) {
+  const auto state_at = [&](double time) {
     while (i + 1 < n && t[i + 1] <= time) ++i;
     double s = 0.0;
     double sd = 0.0;
@@ -1233,98 +1421,10 @@ RetimeResult retime_impl(const Trajectory& path, const RetimeOptions& o,
       s = std::min(rt.grid_s(i) + sd0 * tau + 0.5 * a * tau * tau, 1.0);
       sd = sd0 + a * tau;
     }
-    piece = spline.piece(s, piece);
-    spline.evaluate_on(piece, s, qs, dqs, ddqs);
-    s_out = s;
-    return std::pair{sd, a};
+    return LawState{s, sd, a};
   };
-  const double duration = t[n];
-  const auto samples_1khz = static_cast<std::size_t>(std::floor(duration / 1e-3));
-  double v1k = 0.0, a1k = 0.0, tcp1k = 0.0, j1k = 0.0;
-  JointArray prev_acc = JointArray::Zero();
-  double prev_time = 0.0;
-  // Process segments: the segment into waypoint k + 1 when its process flag is set; all segments
-  // when no waypoint carries the flag.
-  std::vector<char> process_segment(nw - 1, 1);
-  if (std::any_of(path.waypoints.begin(), path.waypoints.end(),
-                  [](const Waypoint& w) { return w.process.has_value(); })) {
-    for (std::size_t k = 0; k + 1 < nw; ++k) {
-      process_segment[k] = path.waypoints[k + 1].process.value_or(false) ? 1 : 0;
-    }
-  }
-  std::size_t last_short = std::numeric_limits<std::size_t>::max() - 1;
-  for (std::size_t k = 0; k <= samples_1khz + 1; ++k) {
-    const double time = k <= samples_1khz ? static_cast<double>(k) * 1e-3 : duration;
-    double s = 0.0;
-    const auto [sd, a] = state_at(time, s);
-    // All joints at once (the maxima do not depend on the joint order).
-    v1k = std::max(v1k, ((dqs.array() * sd).abs() / o.max_velocity.array()).maxCoeff());
-    const JointArray acc = dqs.array() * a + ddqs.array() * sd * sd;
-    a1k = std::max(a1k, (acc.abs() / o.max_acceleration.array()).maxCoeff());
-    if (o.max_jerk && k > 0 && time > prev_time) {
-      const JointArray jr = (acc - prev_acc).abs() / (time - prev_time) / o.max_jerk->array();
-      j1k = std::max(j1k, jr.maxCoeff());
-    }
-    prev_acc = acc;
-    prev_time = time;
-    if (o.max_tcp_speed) {
-      o.robot->chain().jacobian(qs, ws, J);
-      const Vector3 v = J.topRows<3>() * dqs;
-      const Vector3 w = J.bottomRows<3>() * dqs;
-      const Vector3 r = ws.X_BT.linear() * o.tcp.head<3>();
-      const double cap =
-          o.segment_tcp_speed.empty() ? *o.max_tcp_speed : o.segment_tcp_speed[piece];
-      const double ratio = (v + w.cross(r)).norm() * sd / cap;
-      tcp1k = std::max(tcp1k, ratio);
-      // Segment `piece` runs from waypoint piece to piece + 1 (no merged points).
-      if (process_segment[piece] && ratio < 1.0 - o.process_speed_tolerance) {
-        const double speed = ratio * cap;
-        std::vector<SpeedShortfall>& out = result.speed_shortfalls;
-        // Contiguous samples, or a range sharing a waypoint with the last one (the dips of
-        // ~1e-5 that the grid's chattering leaves next to a limited stretch), extend it.
-        if (!out.empty() && (last_short + 1 == k || out.back().last_waypoint >= piece)) {
-          SpeedShortfall& f = out.back();
-          f.last_waypoint = std::max(f.last_waypoint, piece + 1);
-          f.end_time = time;
-          f.min_speed = std::min(f.min_speed, speed);
-        } else {
-          out.push_back({piece, piece + 1, time, time, speed});
-        }
-        last_short = k;
-      }
-    }
-  }
-  result.stats.max_velocity_ratio_1khz = v1k;
-  result.stats.max_acceleration_ratio_1khz = a1k;
-  result.stats.max_tcp_speed_ratio_1khz = tcp1k;
-  result.stats.max_jerk_ratio_1khz = j1k;
-
-  if (o.sample_period > 0.0) {
-    if (duration / o.sample_period > kMaxSamples) {
-      return invalid("sample_period: " + number_text(o.sample_period) + " s gives more than " +
-                     number_text(kMaxSamples) + " samples");
-    }
-    i = 0;
-    piece = 0;
-    const auto count = static_cast<std::size_t>(std::floor(duration / o.sample_period));
-    result.samples.waypoints.reserve(count + 2);
-    for (std::size_t k = 0; k <= count + 1; ++k) {
-      double time = static_cast<double>(k) * o.sample_period;
-      if (k == count + 1 && duration - static_cast<double>(count) * o.sample_period <= 1e-12) {
-        break;
-      }
-      // The last row stays on the period grid (a controller streams set-points every period):
-      // the first multiple at or after the end, where the robot has arrived and rests.
-      double s = 0.0;
-      (void)state_at(std::min(time, duration), s);
-      Waypoint w;
-      w.move = MoveType::kServoJ;
-      w.q = qs;
-      w.t = time;
-      result.samples.waypoints.push_back(std::move(w));
-    }
-  }
-  result.status = RetimeStatus::kOk;
+  finish_timing(
+      path, o, spline, knots, point_of, t[n], time_at, state_at, [&] { i = 0; }, result);
   return result;
 }
 
@@ -1333,12 +1433,17 @@ RetimeResult retime_impl(const Trajectory& path, const RetimeOptions& o,
 const char* to_string(RetimeStatus status) { return to_string_impl(status); }
 
 RetimeResult retime(const Trajectory& path, const RetimeOptions& options) {
-  return retime_impl(path, options, nullptr);
+  return retime_impl(path, options, nullptr, nullptr);
 }
 
 RetimeResult retime_with_profile(const Trajectory& path, const RetimeOptions& options,
                                  const std::vector<double>& grid_b) {
-  return retime_impl(path, options, &grid_b);
+  return retime_impl(path, options, &grid_b, nullptr);
+}
+
+RetimeResult retime_with_speed_spline(const Trajectory& path, const RetimeOptions& options,
+                                      const SpeedSpline& profile) {
+  return retime_impl(path, options, nullptr, &profile);
 }
 
 JointSpline retime_path_spline(const Trajectory& path, KnotSpacing knots) {

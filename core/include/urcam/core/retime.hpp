@@ -10,6 +10,7 @@
 /// the end interval uses b(s) = b_1 (s/ds)^(1/2) instead (also bounded in closed form), which
 /// starts the joints at full acceleration. See docs/retime.md.
 
+#include <array>
 #include <cstddef>
 #include <optional>
 #include <string>
@@ -152,9 +153,52 @@ RetimeResult retime(const Trajectory& path, const RetimeOptions& options = {});
 /// (size N + 1, > 0 inside, >= 0 at the ends) instead of computing one: constant sddot on every
 /// interval, the closed-form and 1 kHz figures, waypoint times and samples as `retime`. The
 /// profile is checked, not corrected: the stats say whether it holds the limits. For solvers
-/// that compute b themselves (urcam::solvers::retime_with_jerk). O(N + n).
+/// that compute b on the grid themselves. O(N + n).
 RetimeResult retime_with_profile(const Trajectory& path, const RetimeOptions& options,
                                  const std::vector<double>& grid_b);
+
+/// A path-speed profile b(s) = sdot(s)^2 on s in [0, 1] as a clamped cubic B-spline: control
+/// points c_0..c_(M-1), knots 0 (4 times), 1/L, ..., (L-1)/L, 1 (4 times) with L = M - 3 spans, so
+/// b(0) = c_0, b(1) = c_(M-1), and b >= 0 wherever the control points are (convex hull). b is
+/// C2, so the time law it gives has continuous sddot = b'(s) / 2 and bounded
+/// sdddot = b''(s) sdot / 2: along the C2 joint path the joint accelerations are continuous and
+/// the joint jerks bounded (jerk-limited retiming, urcam::solvers::retime_with_jerk).
+class SpeedSpline {
+ public:
+  /// `control`: at least 4 finite values, >= 0, and > 0 except the first and last (so that the
+  /// path speed is positive inside the path). Throws std::invalid_argument ("expected ..., got
+  /// ...") otherwise. O(M).
+  explicit SpeedSpline(std::vector<double> control);
+
+  /// L, the number of knot spans (uniform in s, each 1 / L long).
+  [[nodiscard]] std::size_t spans() const { return poly_.size(); }
+  [[nodiscard]] const std::vector<double>& control() const { return control_; }
+  /// Index of the span containing s (clamped to [0, 1]; s = 1 is in the last span). O(1).
+  [[nodiscard]] std::size_t span(double s) const;
+  /// b(s) (1/s^2), b'(s) = db/ds and b''(s) at s (clamped to [0, 1]). O(1), no allocation.
+  void evaluate(double s, double& b, double& db, double& ddb) const;
+  /// The four basis functions that are non-zero on s's span and their first two derivatives:
+  /// returns f such that b^(d)(s) = sum_k basis[d][k] c_(f + k) (d = 0, 1, 2). O(1); allocates
+  /// (for problem set-up, not for inner loops).
+  std::size_t basis(double s, double (&basis)[3][4]) const;
+
+ private:
+  std::vector<double> control_;
+  // Per span l: b = p0 + p1 u + p2 u^2 + p3 u^3 with u = s - l / L.
+  std::vector<std::array<double, 4>> poly_;
+};
+
+/// Times the same path with a smooth profile b(s) instead of computing one: t(s) = integral of
+/// ds / sqrt(b) (Gauss-Legendre on quarter spans; the end quarters in u = sqrt(distance from the
+/// end), so that a rest end is integrated without a singularity), waypoint times, the 1 kHz
+/// figures (velocity, acceleration, TCP speed, jerk as the change of acceleration between
+/// samples) and samples as `retime`. `RetimeStats::max_velocity_ratio` and
+/// `max_acceleration_ratio` are sampled densely here (10 points per quarter span, and the
+/// 1 kHz samples), not bounded in closed form. The profile is checked, not corrected. Its end
+/// values must be the squared boundary speeds of `options` (kInvalidInput otherwise). `grid_s`
+/// and `grid_b` are b sampled at s_i = i / N. O(N + L + n + 1 kHz samples).
+RetimeResult retime_with_speed_spline(const Trajectory& path, const RetimeOptions& options,
+                                      const SpeedSpline& profile);
 
 /// The C2 cubic spline q(s) through waypoints q_k at knots s_k with clamped ends q'(s_0) =
 /// q'(s_end) = 0, per joint (as scipy CubicSpline(bc_type="clamped")). Exposed for tests and for
@@ -174,6 +218,10 @@ class JointSpline {
   /// Evaluates on a known piece. O(1).
   void evaluate_on(std::size_t piece, double s, JointVector& q, JointVector& dq,
                    JointVector& ddq) const;
+  /// d3q/ds3 on a piece (constant on each piece: the path's jerk jumps at the knots). O(1).
+  [[nodiscard]] JointVector third_derivative(std::size_t piece) const { return 6.0 * d_[piece]; }
+  /// Number of pieces (knots - 1).
+  [[nodiscard]] std::size_t pieces() const { return a_.size(); }
 
   [[nodiscard]] const std::vector<double>& knots() const { return s_; }
 

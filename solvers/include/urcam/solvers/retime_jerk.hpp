@@ -1,25 +1,16 @@
 #pragma once
 /// @file
-/// Jerk-limited retiming of a fixed joint path through Ipopt (issue 6). The problem is the one of
-/// urcam::retime (core/retime.hpp) on the same grid s_i = i / N with b_i = sdot(s_i)^2 and
-/// constant sddot per interval, plus joint jerk limits, which make it non-convex:
-///
-///   minimise  T(b) = sum_i 2 ds / (sqrt(b_i) + sqrt(b_i+1))
-///   subject to 0 < b_i <= b*_i                    (b* = urcam::retime's time-optimal profile:
-///                                                  velocity and TCP-speed caps, warm start)
-///              |q'(s) a_i + q''(s) b(s)| <= amax  at s_i and s_i+1 of interval i (and at the
-///                                                  midpoint of the two end intervals)
-///              |A_i - A_i-1| sqrt(b_i) / ds <= (1 - margin) jmax   at the inner grid points,
-///              sqrt(2) |A_0| sqrt(b_1) / ds <= (1 - margin) jmax   (and the same at the end),
-///
-/// where A_i is the joint acceleration at the midpoint of interval i and ds / sqrt(b_i) the time
-/// between two midpoints: the jerk as a change of acceleration between consecutive samples.
-/// Exact first and second derivatives (tridiagonal Hessian). The result is timed and checked
-/// by urcam::retime_with_profile: closed-form velocity and acceleration, and the jerk sampled at
-/// 1 kHz (RetimeStats::max_jerk_ratio_1khz). The grid's jerk model is approximate (the 1 kHz
-/// samples see the steps of sddot at grid points: 1.35x to 2.3x the grid jerk on the anchor path,
-/// depending on how far Ipopt converges), so a profile that exceeds a limit on the output is
-/// scaled down uniformly (b *= c) until it holds: correct, not time-optimal. See docs/retime.md.
+/// Jerk-limited retiming of a fixed joint path through Ipopt (issue 6). The path speed is a
+/// smooth profile b(s) = sdot(s)^2 (urcam::SpeedSpline, a clamped cubic B-spline with M control
+/// points), so the time law has continuous sddot and the joint jerks are bounded and smooth
+/// between the path's knots; Ipopt finds the shortest such profile under the joint velocity,
+/// acceleration and jerk limits (JerkSplineProblem below), warm started from and bounded above by
+/// urcam::retime's time-optimal profile b* (which also carries the TCP speed cap). The result is
+/// timed and checked by urcam::retime_with_speed_spline (velocity and acceleration sampled
+/// densely, everything at 1 kHz incl. the jerk as the change of acceleration between samples);
+/// the rows hold at check points only, so a profile that exceeds a limit between them is scaled
+/// (b *= k for the inner control points: accelerations go like k, jerks like k^1.5) until the
+/// output holds every limit. See docs/retime.md ("Jerk limits").
 
 #include <Eigen/Core>
 #include <string>
@@ -33,16 +24,24 @@ namespace urcam::solvers {
 
 /// Settings of `retime_with_jerk` beyond RetimeOptions (which must carry `max_jerk`).
 struct JerkRetimeOptions {
-  /// Relative margin below the jerk limits that the grid constraints aim at, so that the 1 kHz
-  /// samples of the output (which see the acceleration change across two grid intervals) stay
-  /// within the limits. Dimensionless, default 0.02, range [0, 0.5).
+  /// Relative margin below the jerk limits that the check-point rows aim at, so that the jerk
+  /// between check points (and at 1 kHz) stays within the limits without scaling the profile
+  /// down. Dimensionless, default 0.02, range [0, 0.5).
   double jerk_margin = 0.02;
   /// Ipopt iteration limit. Default 300.
   int max_iterations = 300;
   /// Ipopt convergence tolerance (dimensionless, scaled constraints are O(1)); the acceptable
-  /// level is 10x it. Default 1e-5: the output is checked and scaled to the 1 kHz limits
-  /// afterwards, and tighter tolerances only cost iterations (see docs/retime.md).
-  double tolerance = 1e-5;
+  /// level is 10x it. Default 1e-4: the output is checked and scaled to the limits afterwards;
+  /// on the anchor 1e-5 costs 2 more iterations for a 0.008 % shorter trajectory.
+  double tolerance = 1e-4;
+  /// Control points M of the smooth profile b(s) (a clamped cubic B-spline, M - 3 uniform knot
+  /// spans; SpeedSpline). More resolve faster speed changes and cost more per Ipopt iteration
+  /// (up to 13 rows per check point). 0 (default): default_control_points (2 per path piece
+  /// + 2, at least 20, at most 2000). Range 0 or >= 8.
+  int control_points = 0;
+  /// Check points of the constraints per knot span (plus s = 1 and both sides of every inner
+  /// path knot). Default 4, range >= 1; between check points the output is checked (1 kHz).
+  int points_per_span = 4;
 };
 
 /// Outcome of `retime_with_jerk`.
@@ -54,30 +53,59 @@ struct [[nodiscard]] JerkRetimeResult {
   double warm_start_duration = 0.0;
   SolveStatus solve_status = SolveStatus::kFailed;
   int iterations = 0;
-  /// Constraint rows of the NLP (acceleration rows that can bind below b*, then jerk rows).
+  /// Rows Ipopt solved with (the candidate rows that can bind: those near their bound at the
+  /// start, and any that Ipopt's answer broke), of `candidate_rows`.
   int constraint_rows = 0;
-  double solve_seconds = 0.0;  ///< wall-clock time of the Ipopt solve
-  /// Times the Ipopt profile was scaled down uniformly afterwards because the output (closed
-  /// form, or the jerk at 1 kHz) exceeded a limit; 0 when it held as solved. If 8 scalings do
-  /// not make it hold, `timing` is kInfeasible (the output never breaks a limit).
+  int candidate_rows = 0;
+  /// Ipopt solves (1 unless a row left out bound at the answer).
+  int rounds = 0;
+  int control_points = 0;      ///< M of the profile
+  double solve_seconds = 0.0;  ///< wall-clock time of the Ipopt solves
+  /// Times the Ipopt profile was scaled down afterwards because the output exceeded a limit
+  /// between the check points; 0 when it held as solved. If 8 scalings do not make it hold,
+  /// `timing` is kInfeasible (the output never breaks a limit).
   int scaled_passes = 0;
+  /// The total scale k applied to the inner control points (1 when none was needed).
+  double profile_scale = 1.0;
+  /// The output profile's control points (empty unless ok): SpeedSpline(profile) times it.
+  std::vector<double> profile;
 
   [[nodiscard]] bool ok() const { return timing.ok(); }
 };
 
-/// The NLP above for a given spline and warm-start profile; exposed for the derivative check.
-/// Variables b_0..b_N (N = warm_start.size() - 1 >= 2). Not thread-safe (holds buffers).
-class JerkRetimeProblem final : public NonlinearProgram {
+/// The jerk NLP on a smooth profile: b(s) = sdot^2 is a SpeedSpline (clamped cubic B-spline with
+/// M control points c), so the time law has continuous sddot and bounded sdddot, and the joint
+/// jerk q''' sdot^3 + 3 q'' sdot sddot + q' sdddot = sqrt(b) (q''' b + 3/2 q'' b' + 1/2 q' b'') is
+/// a smooth function of c:
+///
+///   minimise  T(c) = integral of ds / sqrt(b(s))      (Gauss-Legendre, 4 nodes per span; the
+///                                                      end spans in u with s = h u^2)
+///   subject to c_0, c_(M-1) = the squared boundary speeds, c_i >= eps inside,
+///              b(s_k) <= b*(s_k)                      (b* = urcam::retime's time-optimal profile:
+///                                                      velocity and TCP-speed caps)
+///              |q''(s_k) b + q'(s_k) b' / 2| <= amax   per joint
+///              |sqrt(b) (q''' b + 3/2 q'' b' + 1/2 q' b'')| <= (1 - margin) jmax   per joint
+///
+/// at the check points s_k: `points_per_span` per knot span (from its start), s = 1, and both
+/// sides of every inner knot of the path (where q''' jumps); points where b is fixed at 0 (a
+/// rest end) are left out (every row is 0 there). About 13 rows per point, each on the 4
+/// control points of its span, so the KKT system is small and banded whatever N is. Exact
+/// first and second derivatives (Hessian band of width 4). Not thread-safe (holds buffers).
+class JerkSplineProblem final : public NonlinearProgram {
  public:
-  /// `spline` is urcam::retime_path_spline of the path; `warm_start` the upper bound and start
-  /// point (b_0 and b_N are fixed at their values); limits from `options` (max_jerk required).
-  JerkRetimeProblem(const JointSpline& spline, const RetimeOptions& options,
-                    std::vector<double> warm_start, double jerk_margin);
+  /// `spline` is urcam::retime_path_spline of the path; `upper` the time-optimal profile b*
+  /// on the uniform grid s_i = i / N (size N + 1 >= 2), whose ends are the boundary speeds
+  /// squared; `control_points` M >= 8; limits from `options` (max_jerk required). Throws
+  /// std::invalid_argument ("expected X, got Y") on misuse.
+  JerkSplineProblem(const JointSpline& spline, const RetimeOptions& options,
+                    const std::vector<double>& upper, int control_points, int points_per_span,
+                    double jerk_margin);
 
-  [[nodiscard]] int num_variables() const override;
-  [[nodiscard]] int num_constraints() const override;
+  [[nodiscard]] int num_variables() const override { return m_; }
+  [[nodiscard]] int num_constraints() const override { return static_cast<int>(active_.size()); }
   [[nodiscard]] Bounds variable_bounds() const override;
   [[nodiscard]] Bounds constraint_bounds() const override;
+  /// The Greville-abscissa samples of b*, scaled so that every row holds (to 0.9 of its bound).
   [[nodiscard]] Eigen::VectorXd starting_point() const override;
   [[nodiscard]] SparsityPattern jacobian_sparsity() const override;
   [[nodiscard]] bool has_hessian() const override { return true; }
@@ -89,33 +117,63 @@ class JerkRetimeProblem final : public NonlinearProgram {
   bool hessian_values(ConstVectorRef x, bool new_x, double objective_factor, ConstVectorRef lambda,
                       bool new_lambda, VectorRef values) override;
 
+  /// The Greville-abscissa start (ignores set_start).
+  [[nodiscard]] Eigen::VectorXd initial_point() const;
+  /// Starts the next solve at x instead (size M).
+  void set_start(ConstVectorRef x);
+  /// Largest scaled row value at x over all candidate rows, active or not (each must be <= 1).
+  [[nodiscard]] double max_row_value(ConstVectorRef x) const;
+  /// Activates every inactive candidate row whose scaled value at x is >= threshold; returns how
+  /// many. Construction activates all rows.
+  int activate_rows(ConstVectorRef x, double threshold);
+  /// Keeps only these rows active: at each check point, the acceleration and jerk rows whose
+  /// value at x is >= relative x the largest of their kind there (the joints that lead), and
+  /// every row whose value is >= absolute.
+  void screen_rows(ConstVectorRef x, double relative, double absolute);
+  /// Candidate rows (active or not).
+  [[nodiscard]] int candidate_rows() const { return static_cast<int>(rows_.size()); }
+  /// Rows of each kind: velocity (b / b*), acceleration, jerk.
+  [[nodiscard]] int velocity_rows() const { return counts_[0]; }
+  [[nodiscard]] int acceleration_rows() const { return counts_[1]; }
+  [[nodiscard]] int jerk_rows() const { return counts_[2]; }
+
  private:
-  int n_ = 0;      // intervals
-  double ds_ = 0;  // 1 / n
-  std::vector<double> start_;
-  /// An acceleration row alpha b_i + beta b_i+1 (scaled by 1 / amax_j) at lambda 0 or 1 of
-  /// interval i (and 1/2 on the two end intervals); only rows that can reach 1 for some
-  /// 0 < b <= b* are kept.
-  struct AccRow {
-    int i = 0;
-    double alpha = 0.0;
-    double beta = 0.0;
+  enum class Kind { kVelocity, kAcceleration, kJerk };
+  /// A row on control points f..f+3: linear rows are sum lin[k] c_(f+k); a jerk row is
+  /// sqrt(sum val[k] c_(f+k)) * sum lin[k] c_(f+k). Scaled so that the bound is 1.
+  struct Row {
+    Kind kind = Kind::kVelocity;
+    int f = 0;
+    int point = 0;  // check point index
+    double val[4] = {0.0, 0.0, 0.0, 0.0};
+    double lin[4] = {0.0, 0.0, 0.0, 0.0};
   };
-  std::vector<AccRow> acc_rows_;
-  /// A jerk row (c0 x[i0] + c1 x[i0 + 1] + c2 x[i0 + 2]) sqrt(x[i0 + r]), scaled to |row| <= 1.
-  struct JerkRow {
-    int i0 = 0;
-    int r = 1;
-    double c[3] = {0.0, 0.0, 0.0};
+  /// A quadrature node of the objective: weight / sqrt(sum val[k] c_(f+k)).
+  struct Node {
+    int f = 0;
+    double weight = 0.0;
+    double val[4] = {0.0, 0.0, 0.0, 0.0};
   };
-  /// Inner grid points i = 1..N-1 (i0 = i - 1, r = 1): the change of midpoint acceleration;
-  /// then the two end intervals from rest (acceleration ~ t^2 up to the midpoint).
-  std::vector<JerkRow> jerk_rows_;
-  void add_jerk_row(const JerkRow& row);
+  [[nodiscard]] int hessian_index(int r, int c) const;  // lower triangle, r >= c >= r - 3
+  [[nodiscard]] static double row_value(const Row& r, ConstVectorRef x);
+  std::vector<std::size_t> active_;  // rows passed to the solver
+  Eigen::VectorXd start_;
+
+  int m_ = 0;
+  std::vector<double> fixed_ends_;    // c_0, c_(M-1)
+  std::vector<double> greville_cap_;  // b* at each control point's Greville abscissa
+  double lower_ = 0.0;
+  std::vector<Row> rows_;
+  std::vector<Node> nodes_;
+  int counts_[3] = {0, 0, 0};
 };
 
+/// M for a path spline when JerkRetimeOptions::control_points is 0: 2 per piece + 2, clamped to
+/// [20, 2000] (20 for the 10-waypoint anchor path).
+[[nodiscard]] int default_control_points(const JointSpline& spline);
+
 /// Jerk-limited retiming: urcam::retime (the warm start and upper bound), then Ipopt on the
-/// problem above, then urcam::retime_with_profile. `options.max_jerk` must be set (else
+/// problem above, then urcam::retime_with_speed_spline. `options.max_jerk` must be set (else
 /// kInvalidInput). Rest-to-rest or given boundary speeds as in RetimeOptions. Never prints.
 JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& options,
                                   const JerkRetimeOptions& jerk = {});
