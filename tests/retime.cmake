@@ -11,3 +11,7 @@ target_compile_definitions(retime_cli_test PRIVATE URCAM_CLI_EXE="$<TARGET_FILE:
 # Jerk-limited retiming through Ipopt (urcam::solvers retime_with_jerk): FD-checked derivatives,
 # the anchor path's jerk at 1 kHz.
 urcam_add_gtest(retime_jerk_test SOURCES retime_jerk_test.cpp LIBS urcam::solvers)
+
+# The smooth path-speed profile (urcam::SpeedSpline) and its clock (retime_with_speed_spline)
+# against closed forms: quadratics from their blossoms, constant speed, b = k s (1 - s).
+urcam_add_gtest(speed_spline_test SOURCES speed_spline_test.cpp LIBS urcam::core)

@@ -96,6 +96,10 @@ TEST(RetimeJerk, DerivativesMatchFiniteDifferences) {
     dc.lambda.resize(problem.num_constraints());
     for (int i = 0; i < dc.lambda.size(); ++i) dc.lambda[i] = lam(rng);
     dc.objective_factor = 0.7;
+    // The control point next to a rest end is small (b ~ s there), so the rows and the duration
+    // vary on a scale of ~1e-3 in it: a smaller step than the default 1e-6 keeps the central
+    // differences' truncation error below the tolerance.
+    dc.step = 1e-7;
     const solvers::DerivativeCheckResult r = solvers::check_derivatives(problem, x, dc);
     ASSERT_TRUE(r.evaluated) << r.message;
     std::printf("FD errors (end speed %g): gradient %.3g, Jacobian %.3g, Hessian %.3g\n", end_speed,

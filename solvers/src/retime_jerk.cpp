@@ -40,7 +40,7 @@ JerkRetimeResult invalid(std::string message) {
 
 int default_control_points(const JointSpline& spline) {
   const auto pieces = static_cast<long long>(spline.pieces());
-  return static_cast<int>(std::clamp<long long>(2 * pieces + 2, 20, 2000));
+  return static_cast<int>(std::clamp<long long>(pieces + 2, 20, 2000));
 }
 
 JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& options,
@@ -92,31 +92,6 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
   // workspace (allocated and touched per factorization) was the largest.
   so.int_options["mumps_pivot_order"] = 0;
   so.int_options["mumps_mem_percent"] = 50;
-  // MUMPS with approximate minimum degree and half its default workspace reserve (50 % instead
-  // of 1000 %; Ipopt enlarges it if MUMPS runs short): 27 -> 18 ms on the anchor. The KKT system
-  // is small (M + 2 x rows) and each factorization is dominated by fixed costs, of which the
-  // workspace (allocated and touched per factorization) was the largest.
-  so.int_options["mumps_pivot_order"] = 0;
-  so.int_options["mumps_mem_percent"] = 50;
-  if (std::getenv("TMP_PRINT")) so.print_level = 5;
-  if (const char* e = std::getenv("TMP_IOPT")) {
-    std::string all = e;
-    std::size_t pos = 0;
-    while (pos < all.size()) {
-      std::size_t end = all.find(';', pos);
-      if (end == std::string::npos) end = all.size();
-      const std::string kv = all.substr(pos, end - pos);
-      const std::size_t eq = kv.find('=');
-      const std::string k = kv.substr(0, eq), v = kv.substr(eq + 1);
-      if (v[0] == 'i')
-        so.int_options[k] = std::atoi(v.c_str() + 1);
-      else if (v[0] == 'd')
-        so.number_options[k] = std::atof(v.c_str() + 1);
-      else
-        so.string_options[k] = v;
-      pos = end + 1;
-    }
-  }
   const std::unique_ptr<NlpSolver> ipopt = make_solver("ipopt");
   problem.screen_rows(problem.initial_point(), kScreenRelative, kScreenAbsolute);
   SolveResult sr;
@@ -141,10 +116,11 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
     return out;
   }
   std::vector<double> solved(sr.x.data(), sr.x.data() + sr.x.size());
+  for (double& v : solved) v *= problem.control_scale();
   // Ipopt may sit a relative 1e-8 outside a bound; the ends are exact.
   solved.front() = w.grid_b.front();
   solved.back() = w.grid_b.back();
-  const double floor_c = problem.variable_bounds().lower[1];
+  const double floor_c = problem.control_scale() * problem.variable_bounds().lower[1];
   for (std::size_t i = 1; i + 1 < solved.size(); ++i) solved[i] = std::max(solved[i], floor_c);
   // Checks run without the resampled rows; the last timing adds them when asked for.
   const auto time_with = [&](const std::vector<double>& c) {

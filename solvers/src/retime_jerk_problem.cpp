@@ -24,6 +24,8 @@ constexpr double kWeight[kNodes] = {0.17392742256872693, 0.32607257743127307, 0.
 constexpr int kStartPasses = 3;
 constexpr double kStartFraction = 0.95;
 constexpr double kTwoThirds = 2.0 / 3.0;
+// Control points on either side whose need a control point's start scale also takes.
+constexpr int kStartWindow = 2;
 // Check points in an end span, per points_per_span.
 constexpr int kEndPointsFactor = 3;
 
@@ -156,6 +158,18 @@ JerkSplineProblem::JerkSplineProblem(const JointSpline& spline, const RetimeOpti
     }
     ++point_index;
   }
+  // Variables are the control points over the largest b* (so that they are O(1) for Ipopt,
+  // whose bound push and tolerances are absolute): fold the scale into every coefficient.
+  scale_ = top;
+  for (Row& r : rows_) {
+    for (int k = 0; k < 4; ++k) {
+      r.lin[k] *= scale_;
+      r.val[k] *= scale_;
+    }
+  }
+  for (double& g : greville_cap_) g /= scale_;
+  for (double& e : fixed_ends_) e /= scale_;
+  lower_ /= scale_;
   active_.resize(rows_.size());
   for (std::size_t i = 0; i < rows_.size(); ++i) active_[i] = i;
   // Duration nodes. The end spans are integrated in u (s = h u^2 from the end): at a rest end
@@ -176,7 +190,7 @@ JerkSplineProblem::JerkSplineProblem(const JointSpline& spline, const RetimeOpti
       Node node;
       node.f = static_cast<int>(shape.basis(s, basis));
       node.weight = w;
-      for (int k = 0; k < 4; ++k) node.val[k] = basis[0][k];
+      for (int k = 0; k < 4; ++k) node.val[k] = scale_ * basis[0][k];
       nodes_.push_back(node);
     }
   }
@@ -294,11 +308,41 @@ Eigen::VectorXd JerkSplineProblem::initial_point() const {
         n = std::min(n, 1.0 / v);
       }
     }
+    // A scale that changes quickly from one control point to the next makes b'' and so the
+    // jerk rows large: take the smallest need over the neighbours that share a span.
+    std::vector<double> smooth(need.size());
+    for (int i = 0; i < m_; ++i) {
+      double v = 1.0;
+      for (int d = -kStartWindow; d <= kStartWindow; ++d) {
+        const int k = std::clamp(i + d, 0, m_ - 1);
+        v = std::min(v, need[static_cast<std::size_t>(k)]);
+      }
+      smooth[static_cast<std::size_t>(i)] = v;
+    }
     for (int i = 1; i + 1 < m_; ++i) {
-      x[i] = std::max(kStartFraction * need[static_cast<std::size_t>(i)] * x[i], 2.0 * lower_);
+      x[i] = std::max(kStartFraction * smooth[static_cast<std::size_t>(i)] * x[i], 2.0 * lower_);
     }
   }
-  return x;
+  // Last, one uniform scale that makes every row hold: Ipopt starts inside the feasible set.
+  return scaled_inside(x, kStartFraction);
+}
+
+Eigen::VectorXd JerkSplineProblem::scaled_inside(ConstVectorRef x, double fraction) const {
+  // Scaling the inner control points by k scales b (exactly so with rest ends), so velocity and
+  // acceleration rows by k and jerk rows by k^1.5: the worst row in those units gives k.
+  double worst = 0.0;
+  for (const Row& r : rows_) {
+    double v = std::abs(dot4(r.lin, x, r.f));
+    if (r.kind == Kind::kJerk) {
+      v = std::pow(v * std::sqrt(std::max(dot4(r.val, x, r.f), 0.0)), kTwoThirds);
+    }
+    worst = std::max(worst, v);
+  }
+  Eigen::VectorXd out = x;
+  if (worst > fraction) {
+    for (int i = 1; i + 1 < m_; ++i) out[i] = std::max(fraction / worst * x[i], 2.0 * lower_);
+  }
+  return out;
 }
 
 SparsityPattern JerkSplineProblem::jacobian_sparsity() const {

@@ -36,8 +36,8 @@ struct JerkRetimeOptions {
   double tolerance = 1e-4;
   /// Control points M of the smooth profile b(s) (a clamped cubic B-spline, M - 3 uniform knot
   /// spans; SpeedSpline). More resolve faster speed changes and cost more per Ipopt iteration
-  /// (up to 13 rows per check point). 0 (default): default_control_points (2 per path piece
-  /// + 2, at least 20, at most 2000). Range 0 or >= 8.
+  /// (up to 13 rows per check point). 0 (default): default_control_points (one per path
+  /// piece + 2, at least 20, at most 2000). Range 0 or >= 8.
   int control_points = 0;
   /// Check points of the constraints per knot span (plus s = 1 and both sides of every inner
   /// path knot). Default 4, range >= 1; between check points the output is checked (1 kHz).
@@ -117,8 +117,14 @@ class JerkSplineProblem final : public NonlinearProgram {
   bool hessian_values(ConstVectorRef x, bool new_x, double objective_factor, ConstVectorRef lambda,
                       bool new_lambda, VectorRef values) override;
 
+  /// The variables are the control points divided by this (the largest value of b*, 1/s^2):
+  /// c = control_scale() x.
+  [[nodiscard]] double control_scale() const { return scale_; }
   /// The Greville-abscissa start (ignores set_start).
   [[nodiscard]] Eigen::VectorXd initial_point() const;
+  /// x with its inner control points scaled uniformly so that every candidate row is at most
+  /// `fraction` of its bound (unchanged if it is already). O(rows).
+  [[nodiscard]] Eigen::VectorXd scaled_inside(ConstVectorRef x, double fraction) const;
   /// Starts the next solve at x instead (size M).
   void set_start(ConstVectorRef x);
   /// Largest scaled row value at x over all candidate rows, active or not (each must be <= 1).
@@ -163,13 +169,15 @@ class JerkSplineProblem final : public NonlinearProgram {
   std::vector<double> fixed_ends_;    // c_0, c_(M-1)
   std::vector<double> greville_cap_;  // b* at each control point's Greville abscissa
   double lower_ = 0.0;
+  double scale_ = 1.0;
   std::vector<Row> rows_;
   std::vector<Node> nodes_;
   int counts_[3] = {0, 0, 0};
 };
 
-/// M for a path spline when JerkRetimeOptions::control_points is 0: 2 per piece + 2, clamped to
-/// [20, 2000] (20 for the 10-waypoint anchor path).
+/// M for a path spline when JerkRetimeOptions::control_points is 0: one per piece + 2, clamped
+/// to [20, 2000] (20 for the 10-waypoint anchor path, 871 for the 870-waypoint drawing job,
+/// where 2 per piece give a 4 % shorter trajectory in 4x the time).
 [[nodiscard]] int default_control_points(const JointSpline& spline);
 
 /// Jerk-limited retiming: urcam::retime (the warm start and upper bound), then Ipopt on the
