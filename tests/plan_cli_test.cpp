@@ -204,6 +204,46 @@ TEST(PlanCli, FilletWeldExampleKeepsTheTorchClear) {
   }
 }
 
+TEST(PlanCli, JerkLimitsGoThroughTheJerkStage) {
+  // robot.joint_jerk_limits (here in deg/s^3) times the plan with the smooth law of the Ipopt
+  // jerk stage; the report says how, and the limits hold at 1 kHz.
+  TempDir in("plan_jerk_in");
+  TempDir plain("plan_jerk_plain");
+  TempDir limited("plan_jerk_out");
+  const std::string job = horse_job(in);
+  ASSERT_EQ(run_urcam({"plan", job, "-o", plain.path().string(), "--quiet"}).exit_code, 0);
+  // 60 rad/s^3 per joint.
+  const auto r = run_urcam({"plan", job, "-o", limited.path().string(), "--quiet", "--set",
+                            "robot.joint_jerk_limits=[3437.7468 deg/s^3, 3437.7468 deg/s^3, "
+                            "3437.7468 deg/s^3, 3437.7468 deg/s^3, 3437.7468 deg/s^3, "
+                            "3437.7468 deg/s^3]"});
+  ASSERT_EQ(r.exit_code, 0) << describe(r);
+  const auto retime_metrics = [](const TempDir& dir) {
+    const nlohmann::json report = nlohmann::json::parse(read_text(dir.path("report.json")));
+    for (const auto& s : report["stages"]) {
+      if (s["stage"] == "retime") return s["metrics"];
+    }
+    return nlohmann::json();
+  };
+  const nlohmann::json a = retime_metrics(plain);
+  const nlohmann::json m = retime_metrics(limited);
+  ASSERT_TRUE(m.contains("jerk_stage")) << m.dump();
+  EXPECT_FALSE(a.contains("jerk_stage"));
+  EXPECT_LE(m["max_jerk_ratio_1khz"].get<double>(), 1.0);
+  EXPECT_LE(m["max_acceleration_ratio_1khz"].get<double>(), 1.0);
+  EXPECT_LE(m["max_tcp_speed_ratio_1khz"].get<double>(), 1.0);
+  EXPECT_GE(m["jerk_stage"]["ipopt_iterations"].get<int>(), 1);
+  // The jerk stage's lower bound is the plain plan's duration (same retiming without jerk).
+  EXPECT_DOUBLE_EQ(m["jerk_stage"]["duration_without_jerk_limits_s"].get<double>(),
+                   a["duration_s"].get<double>());
+  EXPECT_GE(m["duration_s"].get<double>(), a["duration_s"].get<double>());
+  // The program carries the jerk-limited times (movel ... t=): its last waypoint time is the
+  // trajectory's duration.
+  const urcam::Trajectory t = urcam::read_trajectory_csv(limited.path("trajectory.csv"));
+  ASSERT_FALSE(t.waypoints.empty());
+  EXPECT_NEAR(*t.waypoints.back().t, m["duration_s"].get<double>(), 1e-6);
+}
+
 TEST(PlanCli, SameJobGivesByteIdenticalOutputs) {
   TempDir in("plan_det_in");
   TempDir a("plan_det_a");

@@ -11,7 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "test_support.hpp"
 #include "urcam/core/retime.hpp"
+#include "urcam/core/robot_model.hpp"
 #include "urcam/solvers/derivative_check.hpp"
 #include "urcam/solvers/retime_jerk.hpp"
 
@@ -149,6 +151,34 @@ TEST(RetimeJerk, AnchorHoldsJerkAt1kHz) {
   EXPECT_GT(s.max_jerk_ratio_1khz, 0.9);
   EXPECT_LE(s.max_velocity_ratio, 1.0 + 1e-9);
   EXPECT_LE(s.max_acceleration_ratio, 1.0 + 1e-9);
+}
+
+TEST(RetimeJerk, HoldsTheTcpSpeedCap) {
+  // The TCP speed cap reaches the jerk stage through b <= b* at the check points; between them
+  // the output is checked at 1 kHz and scaled like the joint speeds (sqrt of the scale).
+  const Trajectory path = anchor_path();
+  if (path.waypoints.empty()) {
+    GTEST_SKIP() << "shared retime data not found in " << kRetimeDir.string();
+  }
+  RobotDescription d;
+  d.name = "ur5-dh";
+  d.chain = test::chain_from_dh(test::kUr5);
+  const RobotModel model(d);
+  RetimeOptions o = limits(2400, 100.0);
+  o.robot = &model;
+  o.max_tcp_speed = 0.5;
+  const solvers::JerkRetimeResult r = solvers::retime_with_jerk(path, o);
+  ASSERT_TRUE(r.ok()) << r.timing.message;
+  const RetimeStats& s = r.timing.stats;
+  std::printf("TCP 0.5 m/s + jerk 100: duration %.6f s (v/a only %.6f s), TCP %.9f, j %.6f\n",
+              s.duration, r.warm_start_duration, s.max_tcp_speed_ratio_1khz,
+              s.max_jerk_ratio_1khz);
+  EXPECT_LE(s.max_tcp_speed_ratio_1khz, 1.0);
+  // The cap binds (the jerk-limited law is as fast as it allows somewhere).
+  EXPECT_GT(s.max_tcp_speed_ratio_1khz, 0.95);
+  EXPECT_LE(s.max_jerk_ratio_1khz, 1.0);
+  EXPECT_LE(s.max_acceleration_ratio, 1.0);
+  EXPECT_GE(s.duration, r.warm_start_duration);
 }
 
 TEST(RetimeJerk, NeverChangesTheBoundarySpeedsAskedFor) {

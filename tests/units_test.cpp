@@ -32,6 +32,8 @@ TEST(Units, SpeedsTimesAndRatesConvertToSi) {
   EXPECT_DOUBLE_EQ(parse_quantity("90 DEG/S^2", Quantity::kAngularAcceleration),
                    std::numbers::pi / 2);
   EXPECT_DOUBLE_EQ(parse_quantity("15 rad/s^2", Quantity::kAngularAcceleration), 15.0);
+  EXPECT_DOUBLE_EQ(parse_quantity("360 deg/s^3", Quantity::kAngularJerk), 2.0 * std::numbers::pi);
+  EXPECT_DOUBLE_EQ(parse_quantity("100 rad/s^3", Quantity::kAngularJerk), 100.0);
   EXPECT_DOUBLE_EQ(parse_quantity("8 ms", Quantity::kTime), 0.008);
   EXPECT_DOUBLE_EQ(parse_quantity("2 min", Quantity::kTime), 120.0);
   // 90 deg is exactly pi/2 (not 90 * (pi/180) rounded twice).

@@ -134,7 +134,7 @@ int run_retime(const RetimeArgs& args, std::ostream& out) {
       << " % of the limits at 1 kHz";
   if (o.max_jerk) {
     out << ", jerk " << format_fixed(100.0 * s.max_jerk_ratio_1khz, 4) << " % (Ipopt "
-        << jr.iterations << " iterations)";
+        << jr.iterations << " iterations, " << jr.control_points << " control points)";
   }
   if (o.max_tcp_speed) {
     out << ", TCP speed " << format_fixed(100.0 * s.max_tcp_speed_ratio_1khz, 4) << " %";

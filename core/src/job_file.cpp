@@ -24,7 +24,7 @@ using K = JobValueKind;
 
 // The one table. Sections (robot, tool, ...) are the first component; there are no deeper
 // levels, which keeps --set and messages simple.
-constexpr std::array<JobKey, 55> kKeys = {{
+constexpr std::array<JobKey, 56> kKeys = {{
     // robot
     {"robot.model", K::kString, "ur5", "", 0, 0, false,
      "Built-in model (ur3, ur5, ur10, ur3e, ur5e, ur10e, ur16e, ur20, ur30) or a 6R URDF file "
@@ -41,6 +41,10 @@ constexpr std::array<JobKey, 55> kKeys = {{
     {"robot.joint_acceleration_limits", K::kJointRates, "", "acceleration", 0, 1000, true,
      "Joint acceleration limits [a1..a6] (rad/s^2, deg/s^2 accepted); unset: the model's "
      "(15 rad/s^2)."},
+    {"robot.joint_jerk_limits", K::kJointRates, "", "jerk", 0, 1e6, true,
+     "Joint jerk limits [j1..j6] (rad/s^3, deg/s^3 accepted); unset: none. Set, the retiming "
+     "keeps the joint jerks within them as well (a smooth time law solved with Ipopt, "
+     "docs/retime.md)."},
     {"robot.home", K::kJoints, "", "", -kTwoPi, kTwoPi, false,
      "Home configuration [q1..q6]: the program moves there (movej) before and after the job; "
      "unset: no home moves."},
@@ -259,7 +263,8 @@ Quantity quantity_of(const JobKey& key) {
     case K::kSpeed:
       return Quantity::kSpeed;
     case K::kJointRates:
-      return key.choices == "speed" ? Quantity::kAngularSpeed : Quantity::kAngularAcceleration;
+      if (key.choices == "speed") return Quantity::kAngularSpeed;
+      return key.choices == "jerk" ? Quantity::kAngularJerk : Quantity::kAngularAcceleration;
     default:
       return Quantity::kNumber;
   }
@@ -617,6 +622,9 @@ JobConfig parse_job_file(std::string_view text, const std::filesystem::path& fil
   }
   if (val("robot.joint_acceleration_limits").set) {
     c.robot.joint_acceleration_limits = to_joints(val("robot.joint_acceleration_limits"));
+  }
+  if (val("robot.joint_jerk_limits").set) {
+    c.robot.joint_jerk_limits = to_joints(val("robot.joint_jerk_limits"));
   }
   if (val("robot.home").set) c.robot.home = to_joints(val("robot.home"));
 

@@ -21,7 +21,7 @@ struct Unit {
 constexpr double kDeg = std::numbers::pi / 180.0;
 
 // deg is handled separately (v / 180 * pi keeps 90deg, 45deg exact multiples of pi).
-constexpr std::array<Unit, 19> kUnits = {{
+constexpr std::array<Unit, 21> kUnits = {{
     {"m", Quantity::kLength, 1.0},
     {"mm", Quantity::kLength, 1e-3},
     {"cm", Quantity::kLength, 1e-2},
@@ -38,6 +38,8 @@ constexpr std::array<Unit, 19> kUnits = {{
     {"deg/s", Quantity::kAngularSpeed, kDeg},
     {"rad/s^2", Quantity::kAngularAcceleration, 1.0},
     {"deg/s^2", Quantity::kAngularAcceleration, kDeg},
+    {"rad/s^3", Quantity::kAngularJerk, 1.0},
+    {"deg/s^3", Quantity::kAngularJerk, kDeg},
     {"s", Quantity::kTime, 1.0},
     {"ms", Quantity::kTime, 1e-3},
     {"min", Quantity::kTime, 60.0},
@@ -45,7 +47,8 @@ constexpr std::array<Unit, 19> kUnits = {{
 
 bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
 bool is_unit_char(char c) {
-  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '/' || c == '^' || c == '2';
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '/' || c == '^' || c == '2' ||
+         c == '3';
 }
 char to_lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
 
@@ -91,6 +94,8 @@ const char* describe_units(Quantity kind) {
       return "an angular speed (rad/s, deg/s)";
     case Quantity::kAngularAcceleration:
       return "an angular acceleration (rad/s^2, deg/s^2)";
+    case Quantity::kAngularJerk:
+      return "an angular jerk (rad/s^3, deg/s^3)";
     case Quantity::kTime:
       return "a time (s, ms, min)";
     case Quantity::kNumber:

@@ -29,6 +29,7 @@
 #include "urcam/solvers/collision.hpp"
 #include "urcam/solvers/mesh_query.hpp"
 #include "urcam/solvers/path_problem.hpp"
+#include "urcam/solvers/retime_jerk.hpp"
 
 namespace urcam {
 namespace {
@@ -465,7 +466,12 @@ class Runner {
     o.tcp = job_.tool.tcp;
     o.knots = KnotSpacing::kChordLength;
     o.grid_intervals = std::max<std::size_t>(2400, 4 * traj_.waypoints.size());
-    const RetimeResult r = retime(traj_, o);
+    o.max_jerk = job_.robot.joint_jerk_limits;
+    // With jerk limits the time law is the smooth one of the Ipopt jerk stage, warm started
+    // from (and bounded by) the reachability pass's.
+    solvers::JerkRetimeResult jr;
+    if (o.max_jerk) jr = solvers::retime_with_jerk(traj_, o);
+    const RetimeResult r = o.max_jerk ? std::move(jr.timing) : retime(traj_, o);
     m["status"] = to_string(r.status);
     if (!r.ok()) {
       throw StageFailure{
@@ -480,6 +486,17 @@ class Runner {
     m["max_velocity_ratio_1khz"] = r.stats.max_velocity_ratio_1khz;
     m["max_acceleration_ratio_1khz"] = r.stats.max_acceleration_ratio_1khz;
     m["max_tcp_speed_ratio_1khz"] = r.stats.max_tcp_speed_ratio_1khz;
+    if (o.max_jerk) {
+      m["max_jerk_ratio_1khz"] = r.stats.max_jerk_ratio_1khz;
+      json js;
+      js["duration_without_jerk_limits_s"] = jr.warm_start_duration;
+      js["ipopt_iterations"] = jr.iterations;
+      js["ipopt_solves"] = jr.rounds;
+      js["control_points"] = jr.control_points;
+      js["rows"] = jr.constraint_rows;
+      js["profile_scale"] = jr.profile_scale;
+      m["jerk_stage"] = std::move(js);
+    }
     json shortfalls = json::array();
     for (const SpeedShortfall& s : r.speed_shortfalls) {
       shortfalls.push_back({{"first_waypoint", s.first_waypoint},

@@ -130,8 +130,10 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
   // The rows hold at the check points only. Scaling the inner control points by k < 1 scales
   // b, so the joint accelerations by k, speeds by sqrt(k) and jerks by k^1.5 (exactly so with
   // rest ends): one scale makes the output hold the limits between them too.
+  // In the units of the scale k: velocity and TCP speed go like sqrt(k).
   const auto excess_of = [](const RetimeStats& st) {
     return std::max({st.max_acceleration_ratio, st.max_velocity_ratio * st.max_velocity_ratio,
+                     st.max_tcp_speed_ratio_1khz * st.max_tcp_speed_ratio_1khz,
                      st.max_jerk_ratio_1khz});
   };
   const auto needed_scale = [](const RetimeStats& st) {
@@ -139,6 +141,9 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
     if (st.max_acceleration_ratio > 0.0) k = std::min(k, 1.0 / st.max_acceleration_ratio);
     if (st.max_velocity_ratio > 0.0) {
       k = std::min(k, 1.0 / (st.max_velocity_ratio * st.max_velocity_ratio));
+    }
+    if (st.max_tcp_speed_ratio_1khz > 0.0) {
+      k = std::min(k, 1.0 / (st.max_tcp_speed_ratio_1khz * st.max_tcp_speed_ratio_1khz));
     }
     if (st.max_jerk_ratio_1khz > 0.0) {
       k = std::min(k, std::pow(st.max_jerk_ratio_1khz, -2.0 / 3.0));

@@ -80,6 +80,7 @@ struct JobRobot {
   std::string package_root;   ///< empty: loader default
   std::optional<JointVector> joint_speed_limits;         ///< rad/s; unset: the model's
   std::optional<JointVector> joint_acceleration_limits;  ///< rad/s^2; unset: the model's
+  std::optional<JointVector> joint_jerk_limits;          ///< rad/s^3; unset: no jerk limit
   std::optional<JointVector> home;  ///< rad; a movej there before and after the job
 };
 

@@ -33,6 +33,7 @@ enum class Quantity {
   kSpeed,                ///< m/s (default), mm/s, cm/s, m/min, mm/min, in/s
   kAngularSpeed,         ///< rad/s (default), deg/s
   kAngularAcceleration,  ///< rad/s^2 (default), deg/s^2
+  kAngularJerk,          ///< rad/s^3 (default), deg/s^3
   kTime,                 ///< s (default), ms, min
 };
 
