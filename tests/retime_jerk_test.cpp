@@ -134,11 +134,12 @@ TEST(RetimeJerk, AnchorHoldsJerkAt1kHz) {
       s.max_acceleration_ratio_1khz, s.max_jerk_ratio_1khz, plain.stats.max_jerk_ratio_1khz,
       r.scaled_passes, r.profile_scale);
   EXPECT_GE(s.duration, r.warm_start_duration);
-  // The smooth profile (M = 20) is 20 % above the time-optimal law without jerk limits; the
-  // grid formulation before it needed 6.453 s (a uniform 2.29x slow-down of its answer).
+  // The smooth profile (M = 20, spans at the path's knots, the longest halved) is 19 % above
+  // the time-optimal law without jerk limits; the grid formulation before it needed 6.453 s (a
+  // uniform 2.29x slow-down of its answer), 20 uniform spans give 4.457 s.
   EXPECT_EQ(r.control_points, 20);
-  EXPECT_LT(s.duration, 1.21 * r.warm_start_duration);
-  EXPECT_NEAR(s.duration, 4.4573, 0.002);
+  EXPECT_LT(s.duration, 1.19 * r.warm_start_duration);
+  EXPECT_NEAR(s.duration, 4.4125, 0.002);
   // One Ipopt solve on the screened rows (a third of the candidates).
   EXPECT_EQ(r.rounds, 1);
   EXPECT_LT(r.constraint_rows, r.candidate_rows / 2);
@@ -170,10 +171,16 @@ TEST(RetimeJerk, HoldsTheTcpSpeedCap) {
   const solvers::JerkRetimeResult r = solvers::retime_with_jerk(path, o);
   ASSERT_TRUE(r.ok()) << r.timing.message;
   const RetimeStats& s = r.timing.stats;
-  std::printf("TCP 0.5 m/s + jerk 100: duration %.6f s (v/a only %.6f s), TCP %.9f, j %.6f\n",
-              s.duration, r.warm_start_duration, s.max_tcp_speed_ratio_1khz,
-              s.max_jerk_ratio_1khz);
+  std::printf(
+      "TCP 0.5 m/s + jerk 100: duration %.6f s (v/a only %.6f s), TCP %.9f, j %.6f, %d solves, "
+      "%d rows, scale %.6f\n",
+      s.duration, r.warm_start_duration, s.max_tcp_speed_ratio_1khz, s.max_jerk_ratio_1khz,
+      r.rounds, r.constraint_rows, r.profile_scale);
   EXPECT_LE(s.max_tcp_speed_ratio_1khz, 1.0);
+  // The grid points' velocity rows (b <= b*) hold the cap between the check points: no uniform
+  // slow-down of the answer is needed (12.56 s with check-point rows only).
+  EXPECT_GT(r.profile_scale, 0.999);
+  EXPECT_LT(s.duration, 12.3);
   // The cap binds (the jerk-limited law is as fast as it allows somewhere).
   EXPECT_GT(s.max_tcp_speed_ratio_1khz, 0.95);
   EXPECT_LE(s.max_jerk_ratio_1khz, 1.0);

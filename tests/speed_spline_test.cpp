@@ -15,12 +15,18 @@
 namespace urcam {
 namespace {
 
-/// Control points of f(s) = a + b s + c s^2 on M control points: the blossom of f at each
-/// control point's three inner knots (0 (x4), 1/L, ..., 1 (x4)), which a cubic B-spline
-/// reproduces exactly.
-std::vector<double> quadratic_control(int m, double a, double b, double c) {
+/// Control points of f(s) = a + b s + c s^2 on the spans with boundaries `breaks` (uniform with
+/// m - 3 spans when empty): the blossom of f at each control point's three inner knots (0 and 1
+/// four times, the inner boundaries once), which a cubic B-spline reproduces exactly.
+std::vector<double> quadratic_control(int m, double a, double b, double c,
+                                      std::vector<double> breaks = {}) {
   const int spans = m - 3;
-  const auto knot = [&](int k) { return std::clamp(k - 3, 0, spans) / static_cast<double>(spans); };
+  if (breaks.empty()) {
+    for (int l = 0; l <= spans; ++l) breaks.push_back(static_cast<double>(l) / spans);
+  }
+  const auto knot = [&](int k) {
+    return breaks[static_cast<std::size_t>(std::clamp(k - 3, 0, spans))];
+  };
   std::vector<double> ctrl(static_cast<std::size_t>(m));
   for (int i = 0; i < m; ++i) {
     const double u1 = knot(i + 1), u2 = knot(i + 2), u3 = knot(i + 3);
@@ -29,6 +35,9 @@ std::vector<double> quadratic_control(int m, double a, double b, double c) {
   }
   return ctrl;
 }
+
+/// Uneven span boundaries (a short span, as where a path's waypoints are dense).
+const std::vector<double> kUneven = {0.0, 0.05, 0.07, 0.3, 0.31, 0.6, 1.0};
 
 /// A smooth 5-waypoint path of all six joints.
 Trajectory wave_path() {
@@ -46,36 +55,40 @@ Trajectory wave_path() {
 
 TEST(SpeedSpline, ReproducesQuadraticsAndMatchesItsBasis) {
   const double a = 0.3, b = 0.8, c = -0.6;  // positive on [0, 1]
-  const SpeedSpline spline(quadratic_control(11, a, b, c));
-  ASSERT_EQ(spline.spans(), 8u);
-  std::mt19937_64 rng(3);
-  std::uniform_real_distribution<double> uni(0.0, 1.0);
-  std::vector<double> samples = {0.0, 0.125, 0.5, 1.0};  // ends and knots
-  for (int k = 0; k < 200; ++k) samples.push_back(uni(rng));
-  for (const double s : samples) {
-    SCOPED_TRACE(s);
-    double v = 0.0, d = 0.0, dd = 0.0;
-    spline.evaluate(s, v, d, dd);
-    EXPECT_NEAR(v, a + b * s + c * s * s, 1e-14);
-    EXPECT_NEAR(d, b + 2.0 * c * s, 1e-13);
-    EXPECT_NEAR(dd, 2.0 * c, 1e-12);
-    // The basis (Eigen's) gives the same values from the control points, sums to 1, and its
-    // derivatives sum to 0.
-    double basis[3][4];
-    const std::size_t f = spline.basis(s, basis);
-    double sum[3] = {0.0, 0.0, 0.0}, val[3] = {0.0, 0.0, 0.0};
-    for (int r = 0; r < 3; ++r) {
-      for (int i = 0; i < 4; ++i) {
-        sum[r] += basis[r][i];
-        val[r] += basis[r][i] * spline.control()[f + static_cast<std::size_t>(i)];
+  for (const bool uneven : {false, true}) {
+    SCOPED_TRACE(uneven);
+    const SpeedSpline spline = uneven ? SpeedSpline(quadratic_control(9, a, b, c, kUneven), kUneven)
+                                      : SpeedSpline(quadratic_control(11, a, b, c));
+    ASSERT_EQ(spline.spans(), uneven ? 6u : 8u);
+    std::mt19937_64 rng(3);
+    std::uniform_real_distribution<double> uni(0.0, 1.0);
+    std::vector<double> samples = {0.0, 0.125, 0.5, 0.07, 0.31, 1.0};  // ends and knots
+    for (int k = 0; k < 200; ++k) samples.push_back(uni(rng));
+    for (const double s : samples) {
+      SCOPED_TRACE(s);
+      double v = 0.0, d = 0.0, dd = 0.0;
+      spline.evaluate(s, v, d, dd);
+      EXPECT_NEAR(v, a + b * s + c * s * s, 1e-14);
+      EXPECT_NEAR(d, b + 2.0 * c * s, 1e-13);
+      EXPECT_NEAR(dd, 2.0 * c, 1e-12);
+      // The basis (Eigen's) gives the same values from the control points, sums to 1, and its
+      // derivatives sum to 0.
+      double basis[3][4];
+      const std::size_t f = spline.basis(s, basis);
+      double sum[3] = {0.0, 0.0, 0.0}, val[3] = {0.0, 0.0, 0.0};
+      for (int r = 0; r < 3; ++r) {
+        for (int i = 0; i < 4; ++i) {
+          sum[r] += basis[r][i];
+          val[r] += basis[r][i] * spline.control()[f + static_cast<std::size_t>(i)];
+        }
       }
+      EXPECT_NEAR(sum[0], 1.0, 1e-14);
+      EXPECT_NEAR(sum[1], 0.0, 1e-12);
+      EXPECT_NEAR(sum[2], 0.0, 1e-10);
+      EXPECT_NEAR(val[0], v, 1e-14);
+      EXPECT_NEAR(val[1], d, 1e-12);
+      EXPECT_NEAR(val[2], dd, 1e-10);
     }
-    EXPECT_NEAR(sum[0], 1.0, 1e-14);
-    EXPECT_NEAR(sum[1], 0.0, 1e-12);
-    EXPECT_NEAR(sum[2], 0.0, 1e-10);
-    EXPECT_NEAR(val[0], v, 1e-14);
-    EXPECT_NEAR(val[1], d, 1e-12);
-    EXPECT_NEAR(val[2], dd, 1e-10);
   }
   // A general profile: b' and b'' are the central differences of b (away from the knots, where
   // b''' jumps).
@@ -108,6 +121,21 @@ TEST(SpeedSpline, RejectsBadControlPoints) {
             "SpeedSpline: expected control point 3 finite and >= 0, got nan");
   EXPECT_EQ(message({0.0, 0.0, 1.0, 0.0}),
             "SpeedSpline: expected control point 1 finite and > 0, got 0.000000");
+  const auto with_breaks = [](std::vector<double> b) {
+    try {
+      const SpeedSpline s({0.0, 1.0, 1.0, 1.0, 0.0}, std::move(b));
+      return std::string("no error");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+  };
+  EXPECT_EQ(with_breaks({0.0, 1.0}),
+            "SpeedSpline: expected 3 span boundaries (control points - 2), got 2");
+  EXPECT_EQ(with_breaks({0.0, 0.5, 0.9}),
+            "SpeedSpline: expected span boundaries from 0 to 1, got 0.000000 to 0.900000");
+  EXPECT_EQ(with_breaks({0.0, 0.0, 1.0}),
+            "SpeedSpline: expected increasing span boundaries, got 0.000000 after 0.000000");
+  EXPECT_EQ(with_breaks({0.0, 0.4, 1.0}), "no error");
 }
 
 TEST(RetimeSpeedSpline, ConstantSpeedIsUniformInTime) {
@@ -146,10 +174,12 @@ TEST(RetimeSpeedSpline, RestToRestSineLaw) {
   o.grid_intervals = 100;
   o.sample_period = 0.001;
   o.max_jerk = JointVector::Constant(1000.0);
-  for (const int m : {8, 23}) {
+  for (const int m : {8, 23, 9}) {
     SCOPED_TRACE(m);
-    const RetimeResult r =
-        retime_with_speed_spline(path, o, SpeedSpline(quadratic_control(m, 0.0, k, -k)));
+    // M = 9: the uneven spans.
+    const std::vector<double> breaks = m == 9 ? kUneven : std::vector<double>{};
+    const RetimeResult r = retime_with_speed_spline(
+        path, o, SpeedSpline(quadratic_control(m, 0.0, k, -k, breaks), breaks));
     ASSERT_TRUE(r.ok()) << r.message;
     const double rk = std::sqrt(k);
     EXPECT_NEAR(r.stats.duration, M_PI / rk, 1e-11);

@@ -1162,8 +1162,7 @@ RetimeResult time_speed_spline(const Trajectory& path, const RetimeOptions& o,
   constexpr int kDense = 10;
   for (std::size_t j = 0; j < pieces; ++j) {
     for (int k = 0; k < kDense; ++k) {
-      const double s =
-          (static_cast<double>(j) + static_cast<double>(k) / kDense) / static_cast<double>(pieces);
+      const double s = clock.piece_start(j) + clock.piece_width(j) * k / kDense;
       double bv = 0.0, db = 0.0, ddb = 0.0;
       b.evaluate(s, bv, db, ddb);
       piece = spline.piece(s, piece);

@@ -31,9 +31,8 @@ class SpeedClock {
   }
   /// Pieces (kQuarters per span) and where piece j starts.
   [[nodiscard]] std::size_t pieces() const { return start_.size() - 1; }
-  [[nodiscard]] double piece_start(std::size_t j) const {
-    return static_cast<double>(j) / static_cast<double>(pieces());
-  }
+  [[nodiscard]] double piece_start(std::size_t j) const;
+  [[nodiscard]] double piece_width(std::size_t j) const;
 
  private:
   // Time from the piece's start (or, for the last piece, to its end) to parameter x in [0, 1],

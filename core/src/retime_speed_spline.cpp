@@ -25,19 +25,21 @@ constexpr double kGaussWeight[kGauss] = {
     0.050614268145188129, 0.11119051722668724, 0.15685332293894364, 0.18134189168918099,
     0.18134189168918099,  0.15685332293894364, 0.11119051722668724, 0.050614268145188129};
 
-BSpline::KnotVectorType clamped_knots(std::size_t spans) {
-  BSpline::KnotVectorType k(static_cast<Eigen::Index>(spans + 7));
+/// The clamped knot vector of a cubic B-spline on the span boundaries `breaks` (0 .. 1): the ends
+/// four times, the inner boundaries once.
+BSpline::KnotVectorType clamped_knots(const std::vector<double>& breaks) {
+  const auto spans = static_cast<Eigen::Index>(breaks.size() - 1);
+  BSpline::KnotVectorType k(spans + 7);
   for (Eigen::Index i = 0; i < k.size(); ++i) {
-    const Eigen::Index m = std::clamp<Eigen::Index>(i - 3, 0, static_cast<Eigen::Index>(spans));
-    k[i] = static_cast<double>(m) / static_cast<double>(spans);
+    k[i] = breaks[static_cast<std::size_t>(std::clamp<Eigen::Index>(i - 3, 0, spans))];
   }
-  k[k.size() - 4] = 1.0;
   return k;
 }
 
 }  // namespace
 
-SpeedSpline::SpeedSpline(std::vector<double> control) : control_(std::move(control)) {
+SpeedSpline::SpeedSpline(std::vector<double> control, std::vector<double> breaks)
+    : control_(std::move(control)), breaks_(std::move(breaks)) {
   const std::size_t m = control_.size();
   if (m < 4) {
     throw std::invalid_argument("SpeedSpline: expected at least 4 control points, got " +
@@ -53,37 +55,59 @@ SpeedSpline::SpeedSpline(std::vector<double> control) : control_(std::move(contr
     }
   }
   const std::size_t spans = m - 3;
+  if (breaks_.empty()) {
+    breaks_.resize(spans + 1);
+    for (std::size_t l = 0; l <= spans; ++l) {
+      breaks_[l] = static_cast<double>(l) / static_cast<double>(spans);
+    }
+    breaks_.back() = 1.0;
+  }
+  if (breaks_.size() != spans + 1) {
+    throw std::invalid_argument("SpeedSpline: expected " + std::to_string(spans + 1) +
+                                " span boundaries (control points - 2), got " +
+                                std::to_string(breaks_.size()));
+  }
+  if (breaks_.front() != 0.0 || breaks_.back() != 1.0) {
+    throw std::invalid_argument("SpeedSpline: expected span boundaries from 0 to 1, got " +
+                                std::to_string(breaks_.front()) + " to " +
+                                std::to_string(breaks_.back()));
+  }
+  for (std::size_t l = 1; l < breaks_.size(); ++l) {
+    if (!(breaks_[l] > breaks_[l - 1])) {
+      throw std::invalid_argument("SpeedSpline: expected increasing span boundaries, got " +
+                                  std::to_string(breaks_[l]) + " after " +
+                                  std::to_string(breaks_[l - 1]));
+    }
+  }
   BSpline::ControlPointVectorType ctrl(1, static_cast<Eigen::Index>(m));
   for (std::size_t i = 0; i < m; ++i) ctrl(0, static_cast<Eigen::Index>(i)) = control_[i];
-  const BSpline spline(clamped_knots(spans), ctrl);
+  const BSpline spline(clamped_knots(breaks_), ctrl);
   // Taylor coefficients at each span's start (the right-hand limits: Eigen picks the span that
   // starts at a knot), so that evaluation is a cubic in the hot loops of the clock.
   poly_.resize(spans);
   for (std::size_t l = 0; l < spans; ++l) {
-    const double s0 = static_cast<double>(l) / static_cast<double>(spans);
-    const auto d = spline.derivatives<3>(s0, 3);
+    const auto d = spline.derivatives<3>(breaks_[l], 3);
     poly_[l] = {d(0, 0), d(0, 1), 0.5 * d(0, 2), d(0, 3) / 6.0};
   }
 }
 
 std::size_t SpeedSpline::span(double s) const {
-  const double l = std::clamp(s, 0.0, 1.0) * static_cast<double>(poly_.size());
-  return std::min(static_cast<std::size_t>(l), poly_.size() - 1);
+  const auto it = std::upper_bound(breaks_.begin() + 1, breaks_.end() - 1, s);
+  return static_cast<std::size_t>(it - breaks_.begin()) - 1;
 }
 
 void SpeedSpline::evaluate(double s, double& b, double& db, double& ddb) const {
-  const std::size_t l = span(s);
+  const double c = std::clamp(s, 0.0, 1.0);
+  const std::size_t l = span(c);
   const auto& p = poly_[l];
-  const double u =
-      std::clamp(s, 0.0, 1.0) - static_cast<double>(l) / static_cast<double>(poly_.size());
+  const double u = c - breaks_[l];
   b = p[0] + u * (p[1] + u * (p[2] + u * p[3]));
   db = p[1] + u * (2.0 * p[2] + 3.0 * u * p[3]);
   ddb = 2.0 * p[2] + 6.0 * u * p[3];
 }
 
 std::size_t SpeedSpline::basis(double s, double (&out)[3][4]) const {
-  const std::size_t spans = poly_.size();
-  const BSpline::KnotVectorType knots = clamped_knots(spans);
+  const BSpline::KnotVectorType knots = clamped_knots(breaks_);
   // Eigen's span index is that of the last knot <= s (the last span at s = 1); its basis
   // functions belong to the control points span - 3 .. span. (At a knot this may be the span on
   // the other side of `span(s)`'s: b is C2 there, so both give the same b, b', b''.)
@@ -104,15 +128,27 @@ SpeedClock::SpeedClock(const SpeedSpline& b) : b_(b) {
   for (std::size_t j = 0; j < n; ++j) start_[j + 1] = start_[j] + partial(j, 1.0);
 }
 
+double SpeedClock::piece_start(std::size_t j) const {
+  const std::size_t l = j / kQuarters;
+  const double a = b_.breaks()[l];
+  return a + static_cast<double>(j % kQuarters) * (b_.breaks()[l + 1] - a) /
+                 static_cast<double>(kQuarters);
+}
+
+double SpeedClock::piece_width(std::size_t j) const {
+  const std::size_t l = j / kQuarters;
+  return (b_.breaks()[l + 1] - b_.breaks()[l]) / static_cast<double>(kQuarters);
+}
+
 double SpeedClock::s_of(std::size_t j, double x) const {
-  const double w = 1.0 / static_cast<double>(pieces());
+  const double w = piece_width(j);
   if (j == 0) return w * x * x;
   if (j + 1 == pieces()) return 1.0 - w * x * x;
   return piece_start(j) + w * x;
 }
 
 double SpeedClock::density(std::size_t j, double x) const {
-  const double w = 1.0 / static_cast<double>(pieces());
+  const double w = piece_width(j);
   double bv = 0.0, db = 0.0, ddb = 0.0;
   b_.evaluate(s_of(j, x), bv, db, ddb);
   const double ds_dx = (j == 0 || j + 1 == pieces()) ? 2.0 * w * x : w;
@@ -127,13 +163,16 @@ double SpeedClock::partial(std::size_t j, double x) const {
 }
 
 double SpeedClock::time_at(double s) const {
-  const double n = static_cast<double>(pieces());
   const double c = std::clamp(s, 0.0, 1.0);
-  const std::size_t j = std::min(static_cast<std::size_t>(c * n), pieces() - 1);
-  const double w = 1.0 / n;
-  if (j == 0) return partial(0, std::sqrt(c / w));
-  if (j + 1 == pieces()) return start_.back() - partial(j, std::sqrt(std::max(1.0 - c, 0.0) / w));
-  return start_[j] + partial(j, (c - piece_start(j)) / w);
+  const std::size_t l = b_.span(c);
+  const double width = (b_.breaks()[l + 1] - b_.breaks()[l]) / static_cast<double>(kQuarters);
+  const auto q = std::min(static_cast<std::size_t>((c - b_.breaks()[l]) / width), kQuarters - 1);
+  const std::size_t j = l * kQuarters + q;
+  if (j == 0) return partial(0, std::sqrt(c / width));
+  if (j + 1 == pieces()) {
+    return start_.back() - partial(j, std::sqrt(std::max(1.0 - c, 0.0) / width));
+  }
+  return start_[j] + partial(j, std::clamp((c - piece_start(j)) / width, 0.0, 1.0));
 }
 
 double SpeedClock::s_at(double t) {

@@ -28,6 +28,11 @@ constexpr double kScreenAbsolute = 0.5;
 constexpr double kAddThreshold = 0.9;
 // Ipopt solves with added rows before the answer is taken as it is (and checked and scaled).
 constexpr int kMaxRounds = 6;
+// default_breaks: at least and at most this many spans, none shorter than this fraction of the
+// mean path piece.
+constexpr std::size_t kMinSpans = 17;
+constexpr std::size_t kMaxSpans = 1997;
+constexpr double kMinSpanFraction = 0.1;
 
 JerkRetimeResult invalid(std::string message) {
   JerkRetimeResult out;
@@ -38,9 +43,37 @@ JerkRetimeResult invalid(std::string message) {
 
 }  // namespace
 
-int default_control_points(const JointSpline& spline) {
-  const auto pieces = static_cast<long long>(spline.pieces());
-  return static_cast<int>(std::clamp<long long>(pieces + 2, 20, 2000));
+std::vector<double> default_breaks(const JointSpline& spline) {
+  const std::vector<double>& knots = spline.knots();
+  const double mean = 1.0 / static_cast<double>(knots.size() - 1);
+  // Every path knot, but not one closer than a tenth of the mean piece to the last kept (tiny
+  // pieces would only make the spline ill-conditioned).
+  std::vector<double> breaks = {0.0};
+  for (std::size_t k = 1; k + 1 < knots.size(); ++k) {
+    if (knots[k] - breaks.back() >= kMinSpanFraction * mean &&
+        1.0 - knots[k] >= kMinSpanFraction * mean) {
+      breaks.push_back(knots[k]);
+    }
+  }
+  breaks.push_back(1.0);
+  if (breaks.size() - 1 > kMaxSpans) {
+    // Every stride-th boundary.
+    const std::size_t stride = (breaks.size() - 2) / kMaxSpans + 1;
+    std::vector<double> kept = {0.0};
+    for (std::size_t k = stride; k + 1 < breaks.size(); k += stride) kept.push_back(breaks[k]);
+    kept.push_back(1.0);
+    breaks = std::move(kept);
+  }
+  // Short paths: halve the longest span until there are enough.
+  while (breaks.size() - 1 < kMinSpans) {
+    std::size_t longest = 0;
+    for (std::size_t l = 1; l + 1 < breaks.size(); ++l) {
+      if (breaks[l + 1] - breaks[l] > breaks[longest + 1] - breaks[longest]) longest = l;
+    }
+    breaks.insert(breaks.begin() + static_cast<std::ptrdiff_t>(longest) + 1,
+                  0.5 * (breaks[longest] + breaks[longest + 1]));
+  }
+  return breaks;
 }
 
 JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& options,
@@ -69,10 +102,12 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
   }
   out.warm_start_duration = w.stats.duration;
   const JointSpline spline = retime_path_spline(path, options.knots);
+  const std::vector<double> breaks =
+      jerk.control_points == 0 ? default_breaks(spline) : std::vector<double>{};
   const int control_points =
-      jerk.control_points == 0 ? default_control_points(spline) : jerk.control_points;
+      jerk.control_points == 0 ? static_cast<int>(breaks.size()) + 2 : jerk.control_points;
   JerkSplineProblem problem(spline, options, w.grid_b, control_points, jerk.points_per_span,
-                            jerk.jerk_margin);
+                            jerk.jerk_margin, breaks);
   out.control_points = control_points;
   out.candidate_rows = problem.candidate_rows();
   SolverOptions so;
@@ -124,7 +159,7 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
   for (std::size_t i = 1; i + 1 < solved.size(); ++i) solved[i] = std::max(solved[i], floor_c);
   // Checks run without the resampled rows; the last timing adds them when asked for.
   const auto time_with = [&](const std::vector<double>& c) {
-    return retime_with_speed_spline(path, check, SpeedSpline(c));
+    return retime_with_speed_spline(path, check, SpeedSpline(c, breaks));
   };
   out.timing = time_with(solved);
   // The rows hold at the check points only. Scaling the inner control points by k < 1 scales
@@ -199,7 +234,7 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
     return out;
   }
   if (out.timing.ok() && options.sample_period > 0.0) {
-    out.timing = retime_with_speed_spline(path, options, SpeedSpline(c));
+    out.timing = retime_with_speed_spline(path, options, SpeedSpline(c, breaks));
   }
   if (out.timing.ok()) out.profile = c;
   return out;

@@ -37,7 +37,8 @@ double dot4(const double* a, const Eigen::Ref<const Eigen::VectorXd>& x, int f) 
 
 JerkSplineProblem::JerkSplineProblem(const JointSpline& spline, const RetimeOptions& o,
                                      const std::vector<double>& upper, int control_points,
-                                     int points_per_span, double jerk_margin)
+                                     int points_per_span, double jerk_margin,
+                                     const std::vector<double>& breaks)
     : m_(control_points) {
   if (!o.max_jerk) throw std::invalid_argument("expected max_jerk, got none");
   if (control_points < 8) {
@@ -61,7 +62,18 @@ JerkSplineProblem::JerkSplineProblem(const JointSpline& spline, const RetimeOpti
   // Far below any profile that moves in finite time, far above Ipopt's bound relaxation.
   lower_ = 1e-6 * top;
   const int spans = m_ - 3;
-  const double h = 1.0 / spans;
+  std::vector<double> edges = breaks;
+  if (edges.empty()) {
+    for (int l = 0; l <= spans; ++l) edges.push_back(static_cast<double>(l) / spans);
+    edges.back() = 1.0;
+  }
+  if (edges.size() != static_cast<std::size_t>(spans) + 1) {
+    throw std::invalid_argument("expected " + std::to_string(spans + 1) +
+                                " span boundaries (control points - 2), got " +
+                                std::to_string(edges.size()));
+  }
+  const auto edge = [&](int l) { return edges[static_cast<std::size_t>(l)]; };
+  const auto width = [&](int l) { return edge(l + 1) - edge(l); };
   const std::size_t grid = upper.size() - 1;
   const auto cap_at = [&](double s) {
     const double x = std::clamp(s, 0.0, 1.0) * static_cast<double>(grid);
@@ -69,14 +81,14 @@ JerkSplineProblem::JerkSplineProblem(const JointSpline& spline, const RetimeOpti
     const double w = x - static_cast<double>(i);
     return (1.0 - w) * upper[i] + w * upper[i + 1];
   };
-  const auto knot = [&](int k) { return std::clamp(k - 3, 0, spans) * h; };
+  const auto knot = [&](int k) { return edge(std::clamp(k - 3, 0, spans)); };
   greville_cap_.resize(static_cast<std::size_t>(m_));
   for (int i = 0; i < m_; ++i) {
     greville_cap_[static_cast<std::size_t>(i)] =
         cap_at((knot(i + 1) + knot(i + 2) + knot(i + 3)) / 3.0);
   }
   // Any valid spline of M control points gives the basis (it does not depend on the values).
-  const SpeedSpline shape(std::vector<double>(static_cast<std::size_t>(m_), 1.0));
+  const SpeedSpline shape(std::vector<double>(static_cast<std::size_t>(m_), 1.0), edges);
 
   struct Point {
     double s;
@@ -90,13 +102,14 @@ JerkSplineProblem::JerkSplineProblem(const JointSpline& spline, const RetimeOpti
       const int count = kEndPointsFactor * points_per_span;
       for (int p = 0; p < count; ++p) {
         const double u = static_cast<double>(p) / count;
+        const double h = width(l);
         const double s = l == 0 ? h * u * u : 1.0 - h * (1.0 - u) * (1.0 - u);
         points.push_back({s, spline.piece(s)});
       }
       continue;
     }
     for (int p = 0; p < points_per_span; ++p) {
-      const double s = (l + static_cast<double>(p) / points_per_span) * h;
+      const double s = edge(l) + width(l) * p / points_per_span;
       points.push_back({s, spline.piece(s)});
     }
   }
@@ -158,6 +171,25 @@ JerkSplineProblem::JerkSplineProblem(const JointSpline& spline, const RetimeOpti
     }
     ++point_index;
   }
+  // Lazy velocity rows at every grid point of b*: between the check points b* can dip faster
+  // than the spans resolve (where the TCP cap drops from the travel to the process speed), and
+  // b <= b* there is what holds the TCP speed. Not screened in at the start; added by
+  // activate_rows when an answer comes near them (the fillet weld job with a jerk limit: a
+  // uniform scale of 0.81 for a TCP overshoot of 11 % between check points before).
+  for (std::size_t i = 1; i < grid; ++i) {
+    const double s = static_cast<double>(i) / static_cast<double>(grid);
+    const double cap = upper[i];
+    if (!(cap > 0.0)) continue;
+    double basis[3][4];
+    Row r;
+    r.kind = Kind::kVelocity;
+    r.lazy = true;
+    r.f = static_cast<int>(shape.basis(s, basis));
+    r.point = point_index - 1;
+    for (int k = 0; k < 4; ++k) r.lin[k] = basis[0][k] / cap;
+    rows_.push_back(r);
+    ++counts_[3];
+  }
   // Variables are the control points over the largest b* (so that they are O(1) for Ipopt,
   // whose bound push and tolerances are absolute): fold the scale into every coefficient.
   scale_ = top;
@@ -178,12 +210,13 @@ JerkSplineProblem::JerkSplineProblem(const JointSpline& spline, const RetimeOpti
     for (int g = 0; g < kNodes; ++g) {
       double s = 0.0;
       double w = 0.0;
+      const double h = width(l);
       if (l == 0 || l == spans - 1) {
         const double u = kNode[g];
         s = l == 0 ? h * u * u : 1.0 - h * u * u;
         w = kWeight[g] * 2.0 * h * u;
       } else {
-        s = (l + kNode[g]) * h;
+        s = edge(l) + kNode[g] * h;
         w = kWeight[g] * h;
       }
       double basis[3][4];
@@ -266,6 +299,7 @@ void JerkSplineProblem::screen_rows(ConstVectorRef x, double relative, double ab
   active_.clear();
   for (std::size_t i = 0; i < rows_.size(); ++i) {
     const Row& r = rows_[i];
+    if (r.lazy) continue;
     bool on = value[i] >= absolute;
     if (r.kind != Kind::kVelocity) {
       on = on ||

@@ -158,22 +158,26 @@ RetimeResult retime_with_profile(const Trajectory& path, const RetimeOptions& op
                                  const std::vector<double>& grid_b);
 
 /// A path-speed profile b(s) = sdot(s)^2 on s in [0, 1] as a clamped cubic B-spline: control
-/// points c_0..c_(M-1), knots 0 (4 times), 1/L, ..., (L-1)/L, 1 (4 times) with L = M - 3 spans, so
-/// b(0) = c_0, b(1) = c_(M-1), and b >= 0 wherever the control points are (convex hull). b is
+/// points c_0..c_(M-1) on L = M - 3 knot spans with boundaries 0 = x_0 < x_1 < ... < x_L = 1
+/// (knots x_0 and x_L four times, the inner ones once; uniform by default), so b(0) = c_0,
+/// b(1) = c_(M-1), and b >= 0 wherever the control points are (convex hull). b is
 /// C2, so the time law it gives has continuous sddot = b'(s) / 2 and bounded
 /// sdddot = b''(s) sdot / 2: along the C2 joint path the joint accelerations are continuous and
 /// the joint jerks bounded (jerk-limited retiming, urcam::solvers::retime_with_jerk).
 class SpeedSpline {
  public:
   /// `control`: at least 4 finite values, >= 0, and > 0 except the first and last (so that the
-  /// path speed is positive inside the path). Throws std::invalid_argument ("expected ..., got
-  /// ...") otherwise. O(M).
-  explicit SpeedSpline(std::vector<double> control);
+  /// path speed is positive inside the path). `breaks`: the span boundaries, M - 2 increasing
+  /// values from 0 to 1; empty (default): uniform. Throws std::invalid_argument ("expected ...,
+  /// got ...") otherwise. O(M).
+  explicit SpeedSpline(std::vector<double> control, std::vector<double> breaks = {});
 
-  /// L, the number of knot spans (uniform in s, each 1 / L long).
+  /// L, the number of knot spans.
   [[nodiscard]] std::size_t spans() const { return poly_.size(); }
   [[nodiscard]] const std::vector<double>& control() const { return control_; }
-  /// Index of the span containing s (clamped to [0, 1]; s = 1 is in the last span). O(1).
+  /// The span boundaries x_0 = 0 .. x_L = 1.
+  [[nodiscard]] const std::vector<double>& breaks() const { return breaks_; }
+  /// Index of the span containing s (clamped to [0, 1]; s = 1 is in the last span). O(log L).
   [[nodiscard]] std::size_t span(double s) const;
   /// b(s) (1/s^2), b'(s) = db/ds and b''(s) at s (clamped to [0, 1]). O(1), no allocation.
   void evaluate(double s, double& b, double& db, double& ddb) const;
@@ -184,7 +188,8 @@ class SpeedSpline {
 
  private:
   std::vector<double> control_;
-  // Per span l: b = p0 + p1 u + p2 u^2 + p3 u^3 with u = s - l / L.
+  std::vector<double> breaks_;
+  // Per span l: b = p0 + p1 u + p2 u^2 + p3 u^3 with u = s - x_l.
   std::vector<std::array<double, 4>> poly_;
 };
 

@@ -34,10 +34,10 @@ struct JerkRetimeOptions {
   /// level is 10x it. Default 1e-4: the output is checked and scaled to the limits afterwards;
   /// on the anchor 1e-5 costs 2 more iterations for a 0.008 % shorter trajectory.
   double tolerance = 1e-4;
-  /// Control points M of the smooth profile b(s) (a clamped cubic B-spline, M - 3 uniform knot
-  /// spans; SpeedSpline). More resolve faster speed changes and cost more per Ipopt iteration
-  /// (up to 13 rows per check point). 0 (default): default_control_points (one per path
-  /// piece + 2, at least 20, at most 2000). Range 0 or >= 8.
+  /// Control points M of the smooth profile b(s) (a clamped cubic B-spline; SpeedSpline). More
+  /// resolve faster speed changes and cost more per Ipopt iteration (up to 13 rows per check
+  /// point). 0 (default): spans at the path's knots (default_breaks; 20 control points for
+  /// the 10-waypoint anchor path); M > 0: M - 3 uniform spans. Range 0 or >= 8.
   int control_points = 0;
   /// Check points of the constraints per knot span (plus s = 1 and both sides of every inner
   /// path knot). Default 4, range >= 1; between check points the output is checked (1 kHz).
@@ -95,11 +95,12 @@ class JerkSplineProblem final : public NonlinearProgram {
  public:
   /// `spline` is urcam::retime_path_spline of the path; `upper` the time-optimal profile b*
   /// on the uniform grid s_i = i / N (size N + 1 >= 2), whose ends are the boundary speeds
-  /// squared; `control_points` M >= 8; limits from `options` (max_jerk required). Throws
+  /// squared; `control_points` M >= 8; `breaks` the M - 2 span boundaries of the profile
+  /// (SpeedSpline; empty: uniform); limits from `options` (max_jerk required). Throws
   /// std::invalid_argument ("expected X, got Y") on misuse.
   JerkSplineProblem(const JointSpline& spline, const RetimeOptions& options,
                     const std::vector<double>& upper, int control_points, int points_per_span,
-                    double jerk_margin);
+                    double jerk_margin, const std::vector<double>& breaks = {});
 
   [[nodiscard]] int num_variables() const override { return m_; }
   [[nodiscard]] int num_constraints() const override { return static_cast<int>(active_.size()); }
@@ -142,6 +143,8 @@ class JerkSplineProblem final : public NonlinearProgram {
   [[nodiscard]] int velocity_rows() const { return counts_[0]; }
   [[nodiscard]] int acceleration_rows() const { return counts_[1]; }
   [[nodiscard]] int jerk_rows() const { return counts_[2]; }
+  /// Lazy velocity rows at the grid points of b* (candidates only; see activate_rows).
+  [[nodiscard]] int grid_rows() const { return counts_[3]; }
 
  private:
   enum class Kind { kVelocity, kAcceleration, kJerk };
@@ -150,7 +153,8 @@ class JerkSplineProblem final : public NonlinearProgram {
   struct Row {
     Kind kind = Kind::kVelocity;
     int f = 0;
-    int point = 0;  // check point index
+    int point = 0;      // check point index
+    bool lazy = false;  // left out by screen_rows (velocity rows at the grid points of b*)
     double val[4] = {0.0, 0.0, 0.0, 0.0};
     double lin[4] = {0.0, 0.0, 0.0, 0.0};
   };
@@ -172,13 +176,15 @@ class JerkSplineProblem final : public NonlinearProgram {
   double scale_ = 1.0;
   std::vector<Row> rows_;
   std::vector<Node> nodes_;
-  int counts_[3] = {0, 0, 0};
+  int counts_[4] = {0, 0, 0, 0};
 };
 
-/// M for a path spline when JerkRetimeOptions::control_points is 0: one per piece + 2, clamped
-/// to [20, 2000] (20 for the 10-waypoint anchor path, 871 for the 870-waypoint drawing job,
-/// where 2 per piece give a 4 % shorter trajectory in 4x the time).
-[[nodiscard]] int default_control_points(const JointSpline& spline);
+/// The span boundaries of the profile when JerkRetimeOptions::control_points is 0: the path
+/// spline's knots (none closer than a tenth of the mean piece), every k-th of them beyond 1 997
+/// spans, the longest halved until there are 17; M = spans + 3. So the profile can change as
+/// fast as the path does where its waypoints are dense (a weld bead between long approach moves,
+/// with chord-length knots). O(n).
+[[nodiscard]] std::vector<double> default_breaks(const JointSpline& spline);
 
 /// Jerk-limited retiming: urcam::retime (the warm start and upper bound), then Ipopt on the
 /// problem above, then urcam::retime_with_speed_spline. `options.max_jerk` must be set (else
