@@ -48,19 +48,7 @@ Trajectory anchor_path() {
   return t;
 }
 
-/// A smooth 5-waypoint path of all six joints (no shared data needed).
-Trajectory wave_path() {
-  Trajectory t;
-  for (int k = 0; k < 5; ++k) {
-    JointVector q;
-    for (int j = 0; j < kNumJoints; ++j) q[j] = 0.3 * std::sin(0.7 * k + j) + 0.1 * k;
-    Waypoint w;
-    w.move = MoveType::kMoveJ;
-    w.q = q;
-    t.waypoints.push_back(w);
-  }
-  return t;
-}
+using test::wave_path;
 
 RetimeOptions limits(std::size_t n, double jmax) {
   RetimeOptions o;

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "test_support.hpp"
 #include "urcam/core/retime.hpp"
 
 namespace urcam {
@@ -39,19 +40,7 @@ std::vector<double> quadratic_control(int m, double a, double b, double c,
 /// Uneven span boundaries (a short span, as where a path's waypoints are dense).
 const std::vector<double> kUneven = {0.0, 0.05, 0.07, 0.3, 0.31, 0.6, 1.0};
 
-/// A smooth 5-waypoint path of all six joints.
-Trajectory wave_path() {
-  Trajectory t;
-  for (int k = 0; k < 5; ++k) {
-    JointVector q;
-    for (int j = 0; j < kNumJoints; ++j) q[j] = 0.3 * std::sin(0.7 * k + j) + 0.1 * k;
-    Waypoint w;
-    w.move = MoveType::kMoveJ;
-    w.q = q;
-    t.waypoints.push_back(w);
-  }
-  return t;
-}
+using test::wave_path;
 
 TEST(SpeedSpline, ReproducesQuadraticsAndMatchesItsBasis) {
   const double a = 0.3, b = 0.8, c = -0.6;  // positive on [0, 1]

@@ -8,6 +8,7 @@
 
 #include "urcam/core/kinematic_chain.hpp"
 #include "urcam/core/pose.hpp"
+#include "urcam/core/trajectory.hpp"
 #include "urcam/core/types.hpp"
 #include "urcam/core/ur_kinematics.hpp"
 
@@ -90,6 +91,25 @@ inline KinematicChain chain_from_dh(const UrDhParameters& dh) {
   std::array<Vector3, kNumJoints> axes;
   axes.fill(Vector3::UnitZ());
   return KinematicChain(X_PJ, axes, Isometry3::Identity());
+}
+
+}  // namespace urcam::test
+
+namespace urcam::test {
+
+/// A smooth 5-waypoint joint path of all six joints (movej rows, no times): the retiming tests'
+/// small path that needs no shared data.
+inline Trajectory wave_path() {
+  Trajectory t;
+  for (int k = 0; k < 5; ++k) {
+    JointVector q;
+    for (int j = 0; j < kNumJoints; ++j) q[j] = 0.3 * std::sin(0.7 * k + j) + 0.1 * k;
+    Waypoint w;
+    w.move = MoveType::kMoveJ;
+    w.q = q;
+    t.waypoints.push_back(w);
+  }
+  return t;
 }
 
 }  // namespace urcam::test

@@ -28,6 +28,10 @@ constexpr double kScreenAbsolute = 0.5;
 constexpr double kAddThreshold = 0.9;
 // Ipopt solves with added rows before the answer is taken as it is (and checked and scaled).
 constexpr int kMaxRounds = 6;
+// How far (relative, in b) the answer may rise above b* at its grid points without another
+// solve (the final check and scale then decide; at most ~5 % of duration). The fillet weld
+// job's 23 % is solved again.
+constexpr double kLazyTolerance = 1.1;
 // default_breaks: at least and at most this many spans, none shorter than this fraction of the
 // mean path piece.
 constexpr std::size_t kMinSpans = 17;
@@ -137,7 +141,13 @@ JerkRetimeResult retime_with_jerk(const Trajectory& path, const RetimeOptions& o
     out.constraint_rows = problem.num_constraints();
     out.rounds = round + 1;
     if (!succeeded(sr.status)) break;
-    if (problem.max_row_value(sr.x) <= 1.0 + 1e-6) break;
+    // A grid point of b* a little below the answer is left to the final check and scale: b*
+    // is itself a conservative discretisation (at N = 100 the anchor's answer rises 5.7 % above
+    // it at a kink and holds every limit; a second solve made it 0.6 % slower).
+    if (problem.max_row_value(sr.x) <= 1.0 + 1e-6 &&
+        problem.max_row_value(sr.x, true) <= kLazyTolerance) {
+      break;
+    }
     // A row left out binds: add every row near its bound and solve again from this answer.
     if (problem.activate_rows(sr.x, kAddThreshold) == 0) break;
     problem.set_start(sr.x);

@@ -262,9 +262,11 @@ double JerkSplineProblem::row_value(const Row& r, ConstVectorRef x) {
   return r.kind == Kind::kVelocity ? v : std::abs(v);
 }
 
-double JerkSplineProblem::max_row_value(ConstVectorRef x) const {
+double JerkSplineProblem::max_row_value(ConstVectorRef x, bool lazy) const {
   double worst = 0.0;
-  for (const Row& r : rows_) worst = std::max(worst, row_value(r, x));
+  for (const Row& r : rows_) {
+    if (r.lazy == lazy) worst = std::max(worst, row_value(r, x));
+  }
   return worst;
 }
 

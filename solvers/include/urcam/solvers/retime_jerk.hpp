@@ -128,8 +128,9 @@ class JerkSplineProblem final : public NonlinearProgram {
   [[nodiscard]] Eigen::VectorXd scaled_inside(ConstVectorRef x, double fraction) const;
   /// Starts the next solve at x instead (size M).
   void set_start(ConstVectorRef x);
-  /// Largest scaled row value at x over all candidate rows, active or not (each must be <= 1).
-  [[nodiscard]] double max_row_value(ConstVectorRef x) const;
+  /// Largest scaled row value at x over the candidate rows, active or not (each must be <= 1):
+  /// the check-point rows, or with `lazy` the grid points' velocity rows.
+  [[nodiscard]] double max_row_value(ConstVectorRef x, bool lazy = false) const;
   /// Activates every inactive candidate row whose scaled value at x is >= threshold; returns how
   /// many. Construction activates all rows.
   int activate_rows(ConstVectorRef x, double threshold);
