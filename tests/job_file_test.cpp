@@ -82,7 +82,8 @@ TEST_F(JobFile, UnitsAndListsConvertToSi) {
                             "  lead_angle: 10 deg\n"
                             "robot:\n"
                             "  home: [0, -90 deg, 90 deg, -90 deg, -90 deg, 0]\n"
-                            "  joint_speed_limits: [90 deg/s, 1, 1, 2, 2, 2]\n");
+                            "  joint_speed_limits: [90 deg/s, 1, 1, 2, 2, 2]\n"
+                            "  joint_jerk_limits: [180 deg/s^3, 50, 50, 80 rad/s^3, 80, 80]\n");
   EXPECT_DOUBLE_EQ(c.path.width, 0.15);
   EXPECT_DOUBLE_EQ(c.path.board_y, -0.35);
   EXPECT_EQ(c.path.plane, "paper");
@@ -94,6 +95,11 @@ TEST_F(JobFile, UnitsAndListsConvertToSi) {
   EXPECT_DOUBLE_EQ((*c.robot.home)[1], -std::numbers::pi / 2);
   ASSERT_TRUE(c.robot.joint_speed_limits.has_value());
   EXPECT_DOUBLE_EQ((*c.robot.joint_speed_limits)[0], std::numbers::pi / 2);
+  ASSERT_TRUE(c.robot.joint_jerk_limits.has_value());
+  EXPECT_DOUBLE_EQ((*c.robot.joint_jerk_limits)[0], std::numbers::pi);
+  EXPECT_DOUBLE_EQ((*c.robot.joint_jerk_limits)[3], 80.0);
+  // Unset: no jerk limit (the plan keeps the reachability pass's time law).
+  EXPECT_FALSE(parse(kImageJob).robot.joint_jerk_limits);
 }
 
 TEST_F(JobFile, SurfaceJobReadsPicks) {
@@ -140,6 +146,11 @@ TEST_F(JobFile, WrongTypesAndRangesNameTheLine) {
             job() + ":5:10: output.loops: expected a whole number, got '2.5'");
   EXPECT_EQ(error(std::string(kImageJob) + "process:\n  io: tool\n  io_index: 3\n"),
             job() + ":6:13: process.io_index: expected 0 or 1 for a tool output, got 3");
+  EXPECT_EQ(
+      error(std::string(kImageJob) + "robot:\n  joint_jerk_limits: [100 deg/s^2, 1, 1, 1, 1, 1]\n"),
+      job() +
+          ":5:23: robot.joint_jerk_limits value 1: '100 deg/s^2' has unit 'deg/s^2', an "
+          "angular acceleration; expected an angular jerk (rad/s^3, deg/s^3)");
   EXPECT_EQ(error("path: [1, 2]\n"), job() + ":1:7: section 'path': expected a mapping of keys");
   EXPECT_EQ(error("path:\n  source: image\n  source: csv\n"),
             job() + ":3:3: key 'path.source' given twice");
