@@ -3,6 +3,7 @@
 // time-optimal warm start, which breaks the jerk limit), bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -202,6 +203,34 @@ TEST(RetimeJerk, NeverChangesTheBoundarySpeedsAskedFor) {
     EXPECT_EQ(r.timing.status, RetimeStatus::kInfeasible);
     EXPECT_NE(r.timing.message.find("boundary speeds are kept"), std::string::npos)
         << r.timing.message;
+  }
+}
+
+TEST(RetimeJerk, DefaultBreaksFollowThePathKnots) {
+  // A short path: its 4 knots' spans halved (longest first) up to 17 spans; every path knot is
+  // a span boundary.
+  const JointSpline wave = retime_path_spline(wave_path(), KnotSpacing::kUniform);
+  const std::vector<double> b = solvers::default_breaks(wave);
+  ASSERT_EQ(b.size(), 18u);
+  EXPECT_EQ(b.front(), 0.0);
+  EXPECT_EQ(b.back(), 1.0);
+  for (const double k : wave.knots()) {
+    EXPECT_NE(std::find(b.begin(), b.end(), k), b.end()) << k;
+  }
+  for (std::size_t l = 1; l < b.size(); ++l) EXPECT_GT(b[l], b[l - 1]);
+  // A long path with uneven steps: no span under a tenth of the mean piece, at most 1 997.
+  std::vector<double> s;
+  std::vector<JointVector> q;
+  for (int k = 0; k < 5000; ++k) {
+    s.push_back(k + (k % 7 == 3 ? 0.95 : 0.0));  // every 7th step nearly merged with the next
+    q.push_back(JointVector::Constant(0.001 * k));
+  }
+  for (double& v : s) v /= s.back();
+  const std::vector<double> many = solvers::default_breaks(JointSpline(s, q));
+  EXPECT_LE(many.size() - 1, 1997u);
+  EXPECT_GE(many.size() - 1, 1000u);
+  for (std::size_t l = 1; l < many.size(); ++l) {
+    EXPECT_GE(many[l] - many[l - 1], 0.1 / 4999.0 - 1e-15) << l;
   }
 }
 
