@@ -77,6 +77,11 @@ TEST(RetimeJerk, DerivativesMatchFiniteDifferences) {
     // Velocity, acceleration and jerk rows of all six joints at every check point.
     EXPECT_EQ(problem.acceleration_rows(), 6 * problem.velocity_rows());
     EXPECT_EQ(problem.jerk_rows(), problem.acceleration_rows());
+    // Lazy b <= b* rows at the 39 inner grid points of N = 40; all candidates active at first.
+    EXPECT_EQ(problem.grid_rows(), 39);
+    EXPECT_EQ(problem.candidate_rows(), problem.velocity_rows() + problem.acceleration_rows() +
+                                            problem.jerk_rows() + problem.grid_rows());
+    EXPECT_EQ(problem.num_constraints(), problem.candidate_rows());
     // A point strictly inside the bounds, with random multipliers for the Hessian.
     std::mt19937_64 rng(7);
     std::uniform_real_distribution<double> uni(0.3, 0.9);
